@@ -116,9 +116,14 @@ pub(crate) fn burners(m: &MjModel, scene: &Scene) -> Result<Vec<Burner>> {
 
 /// robosuite's `visualize(all False)` at reset: negates every positive site alpha of the gripper and of the
 /// objects and fixtures (arena sites are untouched).
-pub(crate) fn hide_sites(model: &mut MjModel, scene: &Scene) -> Result<()> {
+/// `extra` are instances outside the BDDL (the distractor), treated like objects.
+pub(crate) fn hide_sites(
+    model: &mut MjModel,
+    scene: &Scene,
+    extra: &[crate::compose::SceneInstance],
+) -> Result<()> {
     let mut roots = vec![id(model, MjtObjBase::mjOBJ_BODY, "robot0_base", "body")?];
-    for i in scene.objects.iter().chain(&scene.fixtures) {
+    for i in scene.objects.iter().chain(&scene.fixtures).chain(extra) {
         roots.push(id(model, MjtObjBase::mjOBJ_BODY, &i.root_body, "body")?);
     }
     let site_body: Vec<usize> = model.site_bodyid().iter().map(|b| idx(*b)).collect();

@@ -2,6 +2,8 @@
 
 mod ids;
 mod obs;
+mod perturbed;
+mod state;
 
 pub use obs::{mat2quat, quat2axisangle, EnvConfig, Observation, StepResult};
 
@@ -53,6 +55,13 @@ pub struct Env {
     cameras: Option<crate::render::Cameras>,
     images: Option<crate::render::Images>,
     burners: Vec<Burner>,
+    /// qpos / qvel widths the init states fill (the whole model unless a distractor was added).
+    init_nq: usize,
+    init_nv: usize,
+    /// Policy observations sampled since the reset (the sensor-noise frame index).
+    frame: u64,
+    /// The perturbation and its precomputed ids (None: nominal, and every hook below is skipped).
+    applied: Option<Box<perturbed::Applied>>,
 }
 
 fn id(model: &MjModel, kind: MjtObjBase, name: &str, what: &'static str) -> Result<usize> {
@@ -69,18 +78,34 @@ fn idx(v: i32) -> usize {
 }
 
 impl Env {
-    /// Loads task `task` (index or name) of `suite`.
+    /// Loads task `task` (index or name) of `suite`: the nominal scene ([`Env::with_perturbation`] for others).
     pub fn new(paths: &DataPaths, suite: Suite, task: &str, config: EnvConfig) -> Result<Self> {
         let task = find_task(paths, suite, task)?;
         let problem = Problem::from_file(&task.bddl_path)?;
         let scene = Scene::compose(paths, &problem)?;
+        Self::from_parts(task, problem, scene, &[], config)
+    }
+
+    /// The environment of a composed `scene`; `extra` are instances appended after the BDDL ones (the
+    /// distractor), whose joints the init states do not cover.
+    pub(crate) fn from_parts(
+        task: Task,
+        problem: Problem,
+        scene: Scene,
+        extra: &[crate::compose::SceneInstance],
+        config: EnvConfig,
+    ) -> Result<Self> {
         let init_states = InitStates::load(&task.init_path)?;
         let mut base_model =
             MjModel::from_xml_string(&scene.xml).map_err(|e| SimError::Mujoco {
                 message: format!("{e}"),
             })?;
-        init_states.check_width(base_model.ffi().nq as usize, base_model.ffi().nv as usize)?;
-        hide_sites(&mut base_model, &scene)?;
+        // Free joints only: 7 qpos and 6 dofs each.
+        let (nq, nv) = (base_model.ffi().nq as usize, base_model.ffi().nv as usize);
+        let init_nq = nq.saturating_sub(7 * extra.len());
+        let init_nv = nv.saturating_sub(6 * extra.len());
+        init_states.check_width(init_nq, init_nv)?;
+        hide_sites(&mut base_model, &scene, extra)?;
         let ids = Ids::new(&base_model, &scene)?;
         let goal = problem
             .goal
@@ -129,6 +154,10 @@ impl Env {
             cameras: None,
             images: None,
             burners,
+            init_nq,
+            init_nv,
+            frame: 0,
+            applied: None,
         })
     }
 
@@ -198,15 +227,15 @@ impl Env {
         }
         self.gripper = [0.0; 2];
         // set_init_state: time, qpos, qvel, then forward.
-        let (nq, nv) = (self.data.qpos().len(), self.data.qvel().len());
+        let (nq, nv) = (self.init_nq, self.init_nv);
         self.data.set_time(row[0]);
-        self.data.qpos_mut().copy_from_slice(&row[1..1 + nq]);
-        self.data
-            .qvel_mut()
-            .copy_from_slice(&row[1 + nq..1 + nq + nv]);
+        self.data.qpos_mut()[..nq].copy_from_slice(&row[1..1 + nq]);
+        self.data.qvel_mut()[..nv].copy_from_slice(&row[1 + nq..1 + nq + nv]);
         self.data.forward();
         self.stale = self.config.stale_first_substep.then_some(reset_state);
         self.steps = 0;
+        self.frame = 0;
+        self.apply_after_init()?;
         // robosuite: observables reset, then forced updates at reset and in set_init_state (each advances the timer).
         self.timer = ObsTimer {
             t: 0.0,
@@ -316,7 +345,12 @@ impl Env {
         let f = self.ids.finger_qpos.map(|a| d.qpos()[a]);
         self.proprio = [p[0], p[1], p[2], aa[0], aa[1], aa[2], f[0], f[1]];
         if let Some(c) = self.cameras.as_mut() {
-            self.images = Some(c.render(&mut self.data)?);
+            let mut images = c.render(&mut self.data)?;
+            if let Some(a) = &self.applied {
+                images.agentview = a.perturbation.agentview_image(images.agentview, self.frame)?;
+            }
+            self.frame += 1;
+            self.images = Some(images);
         }
         Ok(())
     }
@@ -390,59 +424,6 @@ impl Env {
             success: atoms.iter().all(|a| *a),
             atoms,
             step: self.steps,
-        }
-    }
-
-    /// The current observation.
-    pub fn observation(&self) -> Observation {
-        let d = &self.data;
-        let eef_pos = d.site_xpos()[self.ids.grip_site];
-        let eef_quat = mat2quat(&d.site_xmat()[self.ids.grip_site]);
-        let hand_quat = d.xquat()[self.ids.hand_body];
-        let arm_qpos = self.ids.arm_qpos.map(|a| d.qpos()[a]);
-        let finger_qpos = self.ids.finger_qpos.map(|a| d.qpos()[a]);
-        let proprio = self.proprio;
-        let objects = self
-            .ids
-            .instance_bodies
-            .iter()
-            .map(|(n, b)| (n.clone(), d.xpos()[*b]))
-            .collect();
-        Observation {
-            proprio,
-            eef_pos,
-            eef_quat,
-            hand_quat,
-            arm_qpos,
-            finger_qpos,
-            gripper_width: finger_qpos[0] - finger_qpos[1],
-            objects,
-        }
-    }
-
-    fn arm_state(&self) -> ArmState {
-        let d = &self.data;
-        let nv = d.qvel().len();
-        let (jp_full, jr_full) = d.jac_site(true, true, self.ids.grip_site);
-        let mut full_m = vec![0.0; nv * nv];
-        // The buffer is sized nv², so this cannot fail.
-        let _ = d.full_m(&mut full_m);
-        let qvel = d.qvel();
-        let dofs = self.ids.arm_dof;
-        let jp = Jac::from_fn(|r, c| jp_full[r * nv + dofs[c]]);
-        let jr = Jac::from_fn(|r, c| jr_full[r * nv + dofs[c]]);
-        let lin = |j: &[f64], r: usize| (0..nv).map(|k| j[r * nv + k] * qvel[k]).sum::<f64>();
-        let x = d.site_xmat()[self.ids.grip_site];
-        ArmState {
-            ee_pos: Vector3::from(d.site_xpos()[self.ids.grip_site]),
-            ee_ori: Matrix3::new(x[0], x[1], x[2], x[3], x[4], x[5], x[6], x[7], x[8]),
-            ee_vel: Vector3::new(lin(&jp_full, 0), lin(&jp_full, 1), lin(&jp_full, 2)),
-            ee_angvel: Vector3::new(lin(&jr_full, 0), lin(&jr_full, 1), lin(&jr_full, 2)),
-            q: V7::from_fn(|i, _| d.qpos()[self.ids.arm_qpos[i]]),
-            qd: V7::from_fn(|i, _| qvel[dofs[i]]),
-            jp,
-            jr,
-            mass: M7::from_fn(|r, c| full_m[dofs[r] * nv + dofs[c]]),
         }
     }
 }

@@ -69,6 +69,47 @@ pub fn shift_regions(problem: &Problem, level: u8, seed: u64) -> Result<Problem>
     Ok(out)
 }
 
+/// The (dx, dy) shift in metres of every instance placed by an `(On x r)` / `(In x r)` init atom: the shift of
+/// region `r` when `r` is a workspace region with `:ranges` ([`region_shift`] of its index), else the shift of
+/// the instance `r` names or belongs to (an object on a plate, in a drawer, on a cabinet follows it). Instances
+/// with no such atom (and cycles) get no entry. This is how a shifted BDDL file moves an object whose init state
+/// we cannot regenerate: rigidly with the region it was sampled in.
+pub fn instance_shifts(
+    problem: &Problem,
+    level: u8,
+    seed: u64,
+) -> Result<std::collections::BTreeMap<String, [f64; 2]>> {
+    let mut placed_in = std::collections::BTreeMap::new();
+    for a in &problem.init {
+        if matches!(a.predicate.as_str(), "on" | "in") && a.args.len() == 2 {
+            placed_in.insert(a.args[0].clone(), a.args[1].clone());
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    for name in placed_in.keys() {
+        let mut at = name.clone();
+        // Follow x → its region → the region's owner, at most once per instance (a cycle is malformed BDDL).
+        for _ in 0..=placed_in.len() {
+            let Some(r) = placed_in.get(&at) else { break };
+            if let Some((i, region)) = problem
+                .regions
+                .iter()
+                .enumerate()
+                .find(|(_, g)| &g.key == r)
+            {
+                if !region.ranges.is_empty() {
+                    out.insert(name.clone(), region_shift(level, seed, i)?);
+                    break;
+                }
+                at = region.target.clone();
+            } else {
+                at = r.clone();
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// The object assets a distractor can be, as `family/name`, sorted.
 pub fn shipped_objects(paths: &DataPaths) -> Result<Vec<String>> {
     let mut out = Vec::new();

@@ -11,6 +11,8 @@
 //! - [`background`]: table and wall textures ([`BackgroundPerturb`]).
 //! - [`noise`]: ImageNet-C corruptions of the third-person image ([`SensorNoise`]).
 //! - [`layout`]: region shifts and distractors ([`LayoutPerturb`], [`region_shift`]).
+//! - [`scene`]: the compose-time edits (background textures, the distractor body); [`place`]: the distractor's
+//!   collision-free pose (parry3d). `Env::with_perturbation` applies all of them to a live scene.
 //! - [`manifest`]: the deterministic benchmark episode list ([`Manifest`], [`ManifestConfig`]).
 //! - [`rng`]: seeded streams shared by all of them.
 
@@ -22,8 +24,10 @@ pub mod light;
 pub mod manifest;
 pub mod noise;
 mod noise_fog;
+pub mod place;
 pub mod rng;
 pub mod robot_init;
+pub mod scene;
 
 pub use background::BackgroundPerturb;
 pub use camera::{camera_pose, CameraPerturb, CameraPose};
