@@ -4,22 +4,26 @@
 
 use super::json_numpy::{decode, encode_f32, encode_f64};
 use super::*;
+use probeact_probe::ImageTokens;
 use probeact_sim_libero::Images;
 use serde_json::json;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpListener;
 use std::sync::mpsc;
+use std::time::Duration;
 
 fn client(url: &str) -> RemoteVla {
     RemoteVla::new(RemoteVlaConfig {
         url: url.into(),
         timeout_s: 5.0,
+        // Faults and their retries are fault_tests.rs's subject; here every call is one exchange.
+        max_retries: 0,
         ..Default::default()
     })
     .unwrap()
 }
 
-fn sim_obs() -> probeact_sim_libero::Observation {
+pub(super) fn sim_obs() -> probeact_sim_libero::Observation {
     probeact_sim_libero::Observation {
         proprio: [0.1, -0.2, 1.0, 3.0, 0.1, 0.0, 0.039, -0.039],
         eef_pos: [0.1, -0.2, 1.0],
@@ -32,7 +36,7 @@ fn sim_obs() -> probeact_sim_libero::Observation {
     }
 }
 
-fn images() -> Images {
+pub(super) fn images() -> Images {
     let img = |w: usize, h: usize, seed: u8| RgbImage {
         width: w,
         height: h,
@@ -392,53 +396,4 @@ fn talks_to_a_stand_in_deploy_server() {
     };
     assert!(matches!(vla.act(&bad, "x"), Err(EvalError::Shape { .. })));
     assert!(seen.try_recv().is_err());
-}
-
-#[test]
-fn server_error_and_http_error_and_timeout() {
-    let (url, _seen) = stand_in_server(2, |_| (200, "\"error\"".into()));
-    let mut vla = client(&url);
-    let (s, imgs) = (sim_obs(), images());
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
-    assert!(matches!(
-        vla.act(&obs, "x"),
-        Err(EvalError::ServerError { .. })
-    ));
-    let (url, _seen) = stand_in_server(1, |_| (500, "Internal Server Error".into()));
-    let mut vla = client(&url);
-    match vla.act(&obs, "x") {
-        Err(EvalError::Transport { message, .. }) => assert!(message.contains("500"), "{message}"),
-        other => panic!("expected a transport error, got {other:?}"),
-    }
-    // A server that accepts and never answers: the client gives up after its timeout.
-    let listener = TcpListener::bind("127.0.0.1:0").unwrap();
-    let url = format!("http://{}/act", listener.local_addr().unwrap());
-    let hold = std::thread::spawn(move || {
-        let conn = listener.accept();
-        std::thread::sleep(Duration::from_millis(1500));
-        drop(conn);
-    });
-    let mut vla = RemoteVla::new(RemoteVlaConfig {
-        url,
-        timeout_s: 0.5,
-        ..Default::default()
-    })
-    .unwrap();
-    let t0 = std::time::Instant::now();
-    assert!(matches!(
-        vla.act(&obs, "x"),
-        Err(EvalError::Transport { .. })
-    ));
-    assert!(t0.elapsed() < Duration::from_millis(1400));
-    hold.join().unwrap();
-    // Nothing listening.
-    let mut vla = client(&format!("http://{}/act", "127.0.0.1:9"));
-    assert!(matches!(
-        vla.act(&obs, "x"),
-        Err(EvalError::Transport { .. })
-    ));
 }
