@@ -10,6 +10,7 @@
 //! | [`policy::bc`] | the behaviour-cloned built-in policy |
 //! | [`kinematics`] | [`UrdfKinematics`]: end effector and gripper width from joint states |
 //! | [`episode`] | one episode under OpenVLA-OFT's protocol |
+//! | [`intervention`] | the ProbeAct chain per control step, generic over `Probe`, `Tracker`, `Detector`, `SafetyFilter` |
 //! | [`cli`] | the `probeact` subcommands |
 //! | [`error`] | [`EvalError`] (= [`PolicyError`]) |
 //!
@@ -22,6 +23,7 @@
 pub mod cli;
 pub mod episode;
 pub mod error;
+pub mod intervention;
 pub mod kinematics;
 pub mod policy;
 

@@ -117,6 +117,10 @@ pub trait Detector {
     fn phase(&self) -> Phase;
     /// Back to Pre-grasp with nothing remembered (a new episode).
     fn reset(&mut self);
+    /// The tracker id of the current grasp target, if any.
+    fn target(&self) -> Option<u64>;
+    /// Replaces the caller-set blacklist: these tracker ids are never grasp targets (§3.5 (a)).
+    fn set_blacklist(&mut self, ids: &[u64]);
 }
 
 impl<T: Detector + ?Sized> Detector for Box<T> {
@@ -130,5 +134,13 @@ impl<T: Detector + ?Sized> Detector for Box<T> {
 
     fn reset(&mut self) {
         (**self).reset();
+    }
+
+    fn target(&self) -> Option<u64> {
+        (**self).target()
+    }
+
+    fn set_blacklist(&mut self, ids: &[u64]) {
+        (**self).set_blacklist(ids);
     }
 }

@@ -335,6 +335,14 @@ impl Detector for KinematicFsm {
         }
     }
 
+    fn target(&self) -> Option<u64> {
+        KinematicFsm::target(self)
+    }
+
+    fn set_blacklist(&mut self, ids: &[u64]) {
+        KinematicFsm::set_blacklist(self, ids.iter().copied());
+    }
+
     fn reset(&mut self) {
         // A new episode: nothing carries over, not even the blacklist.
         self.state = State::PreGrasp;
