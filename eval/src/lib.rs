@@ -11,6 +11,7 @@
 //! | [`kinematics`] | [`UrdfKinematics`]: end effector and gripper width from joint states |
 //! | [`episode`] | one episode under OpenVLA-OFT's protocol |
 //! | [`intervention`] | the ProbeAct chain per control step, generic over `Probe`, `Tracker`, `Detector`, `SafetyFilter` |
+//! | [`benchmark`] | the paired benchmark: episodes × arms, workers, resumable JSONL |
 //! | [`cli`] | the `probeact` subcommands |
 //! | [`error`] | [`EvalError`] (= [`PolicyError`]) |
 //!
@@ -20,6 +21,7 @@
 //! 93.8 %, libero_object 100 %), reproducible with `probeact expert-eval`, are in `eval/README.md` with the
 //! machine, the MuJoCo version and the per-task table.
 
+pub mod benchmark;
 pub mod cli;
 pub mod episode;
 pub mod error;

@@ -1,0 +1,21 @@
+//! The paired benchmark: a manifest's episodes × {baseline, ProbeAct}, run on parallel workers, written as
+//! resumable JSONL, scored from simulator ground truth.
+//!
+//! | module | what |
+//! |---|---|
+//! | [`record`] | [`EpisodeRecord`], one JSONL line |
+//! | [`episode`] | [`run_arm`]: one episode of one arm |
+//! | [`truth`] | objects of interest and grasp-attempt scoring from the simulator |
+//! | [`pool`] | [`run_pool`]: worker threads with their own environment and policy |
+//! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file |
+
+pub mod episode;
+pub mod jsonl;
+pub mod pool;
+pub mod record;
+pub mod truth;
+
+pub use episode::{run_arm, EpisodeSpec, RunConfig};
+pub use jsonl::Results;
+pub use pool::run_pool;
+pub use record::{Arm, EpisodeRecord, PerceptionSource};

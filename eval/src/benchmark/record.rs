@@ -1,0 +1,157 @@
+//! [`EpisodeRecord`]: one line of a benchmark's JSONL, everything `report` needs and the seed to redo it.
+
+use probeact_fsm::Event;
+use serde::{Deserialize, Serialize};
+
+/// Which arm of the paired comparison.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Arm {
+    /// The policy untouched. The chain still runs beside it, passively, so its detections can be scored
+    /// against the simulator on episodes it did not influence; what is executed is the policy's action.
+    Baseline,
+    /// The policy wrapped in ProbeAct.
+    Probeact,
+}
+
+impl Arm {
+    /// The name used in files and tables.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arm::Baseline => "baseline",
+            Arm::Probeact => "probeact",
+        }
+    }
+}
+
+/// Where the chain's object positions came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PerceptionSource {
+    /// The probe on the policy's hidden state (the method).
+    Probe,
+    /// The simulator's true positions of the objects of interest (an oracle, to isolate the rest of the
+    /// chain; never the headline number).
+    Oracle,
+}
+
+/// The state at the first gripper close (Table 3).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct FirstClose {
+    /// Control step of the first close command.
+    pub step: usize,
+    /// ‖probe detection nearest the pick object − its true position‖ at the last frame, metres (`None`
+    /// without detections).
+    pub probe_error: Option<f64>,
+    /// ‖end effector − true pick object‖ where the policy closed, metres: the action endpoint's error.
+    pub endpoint_error: f64,
+}
+
+/// One grasp attempt as the simulator saw it: from a close command until the next open command (or the
+/// episode's end), scored from true object heights.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct GraspAttempt {
+    /// Control step of the close command.
+    pub step: usize,
+    /// The attempt's end (exclusive).
+    pub end: usize,
+    /// The pick object rose ≥ 3 cm above its height at the close (it came along).
+    pub lifted: bool,
+    /// The end effector rose ≥ 3 cm during the attempt (so a lift was tried; without it, "not lifted"
+    /// is no evidence of an empty grasp).
+    pub ee_lifted: bool,
+    /// The state machine reported an empty grasp in [step, end).
+    pub detected_empty: bool,
+    /// The state machine confirmed a grasp in [step, end).
+    pub detected_grasp: bool,
+    /// Control steps from the close command to the empty-grasp report.
+    pub detect_delay: Option<usize>,
+}
+
+/// Intervention sizes over the episode.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct InterventionStats {
+    /// Steps whose executed translation differed from the policy's.
+    pub changed_steps: usize,
+    /// Push-back steps.
+    pub push_back_steps: usize,
+    /// Steps through the filter (changed or not).
+    pub filtered_steps: usize,
+    /// Steps stopped by a filter error.
+    pub stopped_steps: usize,
+    /// Zones created.
+    pub zones_added: usize,
+    /// Sum and maximum of ‖a_executed − a_policy‖ (translation, action units).
+    pub correction_sum: f64,
+    /// Largest correction.
+    pub correction_max: f64,
+    /// Steps whose chain step reported a probe/filter error.
+    pub step_errors: usize,
+}
+
+/// One episode of one arm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Manifest episode id.
+    pub id: usize,
+    /// Arm.
+    pub arm: Arm,
+    /// Suite name.
+    pub suite: String,
+    /// Task name.
+    pub task: String,
+    /// Task index in its suite.
+    pub task_index: usize,
+    /// Init-state row.
+    pub init: usize,
+    /// Perturbation category name.
+    pub category: String,
+    /// Level.
+    pub level: u8,
+    /// Episode seed.
+    pub seed: u64,
+    /// The split the manifest belongs to.
+    pub split: String,
+    /// Perception source of the chain.
+    pub perception: PerceptionSource,
+    /// The goal held after some action. Always false when `error` is set.
+    pub success: bool,
+    /// Control steps executed.
+    pub steps: usize,
+    /// Policy queries.
+    pub queries: usize,
+    /// Why the episode could not finish (policy, simulator); such an episode is neither a success nor a
+    /// failure and `report` counts it separately.
+    pub error: Option<String>,
+    /// The instruction the policy got.
+    pub instruction: String,
+    /// (pick, place) subtasks from the instruction; subtasks the chain completed (Placed events).
+    pub subtasks: usize,
+    /// Placed events.
+    pub placed: usize,
+    /// Every state-machine event with its step.
+    pub events: Vec<(usize, Event)>,
+    /// Table 3 at the first close.
+    pub first_close: Option<FirstClose>,
+    /// Mean probe error over the frames with detections (nearest detection to the pick object), metres.
+    pub probe_error_mean: Option<f64>,
+    /// Grasp attempts scored from the simulator.
+    pub attempts: Vec<GraspAttempt>,
+    /// Centres of every zone created, and each one's distance to the true pick object then, metres.
+    pub zones: Vec<([f64; 3], f64)>,
+    /// How much the chain changed.
+    pub intervention: InterventionStats,
+    /// Wall time of the episode, seconds.
+    pub wall_s: f64,
+    /// Mean wall time of the chain's step, microseconds (overhead; the policy's own is `policy_us`).
+    pub chain_us: f64,
+    /// Mean wall time of one policy query, microseconds.
+    pub policy_us: f64,
+}
+
+impl EpisodeRecord {
+    /// The key that pairs the two arms and detects duplicates: (manifest id, arm).
+    pub fn key(&self) -> (usize, Arm) {
+        (self.id, self.arm)
+    }
+}
