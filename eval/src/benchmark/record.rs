@@ -154,4 +154,44 @@ impl EpisodeRecord {
     pub fn key(&self) -> (usize, Arm) {
         (self.id, self.arm)
     }
+
+    /// The record of an episode that could not even start (its scene failed to build, say).
+    pub fn errored(
+        spec: &super::EpisodeSpec,
+        arm: Arm,
+        suite: &str,
+        task: &str,
+        perception: PerceptionSource,
+        error: String,
+    ) -> Self {
+        Self {
+            id: spec.id,
+            arm,
+            suite: suite.to_string(),
+            task: task.to_string(),
+            task_index: usize::MAX,
+            init: spec.init,
+            category: spec.category.clone(),
+            level: spec.level,
+            seed: spec.seed,
+            split: spec.split.clone(),
+            perception,
+            success: false,
+            steps: 0,
+            queries: 0,
+            error: Some(error),
+            instruction: String::new(),
+            subtasks: 0,
+            placed: 0,
+            events: Vec::new(),
+            first_close: None,
+            probe_error_mean: None,
+            attempts: Vec::new(),
+            zones: Vec::new(),
+            intervention: InterventionStats::default(),
+            wall_s: 0.0,
+            chain_us: 0.0,
+            policy_us: 0.0,
+        }
+    }
 }

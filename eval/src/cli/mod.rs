@@ -2,8 +2,13 @@
 
 pub mod bc_eval;
 pub mod collect_demos;
+pub mod eval_cmd;
+pub mod manifest;
 pub mod expert_eval;
+pub mod probe_data;
+pub mod report;
 pub mod train_policy;
+pub mod train_probe;
 
 use clap::{Parser, Subcommand};
 
@@ -27,6 +32,36 @@ pub enum Command {
     TrainPolicy(train_policy::TrainPolicyArgs),
     /// Nominal success rate of a trained BcPolicy per task.
     BcEval(bc_eval::BcEvalArgs),
+    /// Policy rollouts writing (pooled hidden states, object-of-interest positions) frames for the probe.
+    CollectProbeData(probe_data::CollectProbeDataArgs),
+    /// Trains the probe on one (layer, pooling) channel, or every channel with --sweep (Table 5).
+    TrainProbe(train_probe::TrainProbeArgs),
+    /// A benchmark manifest × {baseline, ProbeAct}: per-episode JSONL, resumable, shardable.
+    Eval(eval_cmd::EvalArgs),
+    /// Writes a deterministic benchmark manifest (JSON).
+    Manifest(manifest::ManifestArgs),
+    /// Prints the intervention config (`--defaults`: every key with its default and unit).
+    Config(ConfigArgs),
+}
+
+/// Options of `config`.
+#[derive(Debug, clap::Args)]
+pub struct ConfigArgs {
+    /// Print the defaults (TOML, every key annotated with its unit).
+    #[arg(long)]
+    pub defaults: bool,
+    /// Check this config file and print it with the defaults filled in.
+    #[arg(long, conflicts_with = "defaults")]
+    pub check: Option<std::path::PathBuf>,
+}
+
+fn config_cmd(args: &ConfigArgs) -> Result<(), crate::EvalError> {
+    let c = match &args.check {
+        Some(p) => crate::intervention::InterventionConfig::load(p)?,
+        None => crate::intervention::InterventionConfig::default(),
+    };
+    print!("{}", c.to_annotated_toml()?);
+    Ok(())
 }
 
 /// A set of indices from `a..b` (end excluded), `a..=b`, `n`, or a comma list of those.
@@ -74,6 +109,11 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::CollectDemos(args) => collect_demos::run(&args).map(|_| ()),
         Command::TrainPolicy(args) => train_policy::run(&args),
         Command::BcEval(args) => bc_eval::run(&args).map(|_| ()),
+        Command::CollectProbeData(args) => probe_data::run(&args).map(|_| ()),
+        Command::TrainProbe(args) => train_probe::run(&args).map(|_| ()),
+        Command::Eval(args) => eval_cmd::run(&args).map(|_| ()),
+        Command::Config(args) => config_cmd(&args),
+        Command::Manifest(args) => manifest::run(&args).map(|_| ()),
     }
 }
 

@@ -1,0 +1,396 @@
+//! `probeact eval`: a benchmark manifest × {baseline, ProbeAct} on parallel workers, one JSONL record per
+//! (episode, arm) written as it finishes; rerunning the same command resumes (see
+//! [`crate::benchmark::jsonl`]).
+
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+use clap::Args;
+use indicatif::{ProgressBar, ProgressStyle};
+use nalgebra::Vector3;
+use probeact_probe::{FixedProbe, Probe, TrainedProbe};
+use probeact_sim_libero::perturb::{Episode, Manifest};
+use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
+
+use crate::benchmark::{run_arm, run_pool, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig};
+use crate::error::EvalError;
+use crate::intervention::{from_config, InterventionConfig};
+use crate::policy::bc::BcPolicy;
+use crate::policy::Policy;
+use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
+
+/// Which policy to wrap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolicyKind {
+    /// The built-in behaviour-cloned VLA (`--weights`).
+    Bc,
+    /// The scripted expert (privileged; no hidden states, so `--oracle` is required).
+    Expert,
+}
+
+/// `i/N`: shard i of N (0-based).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, 0-based.
+    pub index: usize,
+    /// Number of shards.
+    pub count: usize,
+}
+
+impl FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("{s:?}: expected i/N, e.g. 0/4"))?;
+        let index = i.trim().parse().map_err(|e| format!("{s:?}: {e}"))?;
+        let count: usize = n.trim().parse().map_err(|e| format!("{s:?}: {e}"))?;
+        if count == 0 || index >= count {
+            return Err(format!("{s:?}: need 0 <= i < N"));
+        }
+        Ok(Self { index, count })
+    }
+}
+
+impl Shard {
+    /// The shard from `--shard`, else from Slurm (`SLURM_ARRAY_TASK_ID` / `SLURM_ARRAY_TASK_COUNT`) or a
+    /// Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with `--shard-count`), else the whole manifest.
+    pub fn resolve(explicit: Option<Shard>, count_hint: Option<usize>) -> Result<Option<Shard>, EvalError> {
+        if explicit.is_some() {
+            return Ok(explicit);
+        }
+        let var = |k: &str| std::env::var(k).ok().filter(|v| !v.is_empty());
+        let parse = |k: &str, v: String| {
+            v.parse::<usize>().map_err(|e| EvalError::Config {
+                field: k.into(),
+                reason: format!("{v:?}: {e}"),
+            })
+        };
+        let (index, count) = if let Some(i) = var("SLURM_ARRAY_TASK_ID") {
+            let n = var("SLURM_ARRAY_TASK_COUNT").map(|v| parse("SLURM_ARRAY_TASK_COUNT", v)).transpose()?;
+            (parse("SLURM_ARRAY_TASK_ID", i)?, n.or(count_hint))
+        } else if let Some(i) = var("JOB_COMPLETION_INDEX") {
+            (parse("JOB_COMPLETION_INDEX", i)?, count_hint)
+        } else {
+            return Ok(None);
+        };
+        let count = count.ok_or(EvalError::Config {
+            field: "--shard-count".into(),
+            reason: "a shard index came from the environment but no shard count did".into(),
+        })?;
+        format!("{index}/{count}")
+            .parse()
+            .map(Some)
+            .map_err(|reason| EvalError::Config {
+                field: "shard".into(),
+                reason,
+            })
+    }
+
+    /// Whether episode `id` belongs to this shard (round robin, so every shard gets every category).
+    pub fn owns(&self, id: usize) -> bool {
+        id % self.count == self.index
+    }
+}
+
+/// Options of `eval`.
+#[derive(Debug, Clone, Args)]
+pub struct EvalArgs {
+    /// The benchmark manifest (JSON, from `probeact manifest`).
+    #[arg(long)]
+    pub manifest: PathBuf,
+    /// The policy.
+    #[arg(long, value_enum, default_value = "bc")]
+    pub policy: PolicyKind,
+    /// BcPolicy weights.
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// Probe file (from `train-probe`); its layer must match `--probe-layer`.
+    #[arg(long)]
+    pub probe: Option<PathBuf>,
+    /// Feed the chain the simulator's true object positions instead of a probe (an oracle; not the method).
+    #[arg(long)]
+    pub oracle: bool,
+    /// Hidden-state layer the probe reads.
+    #[arg(long, default_value_t = 0)]
+    pub probe_layer: usize,
+    /// Intervention config (TOML; `probeact config --defaults` prints every key).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Arms to run, comma-separated.
+    #[arg(long, default_value = "baseline,probeact", value_delimiter = ',')]
+    pub arms: Vec<String>,
+    /// Worker threads (each with its own environment, policy and chain).
+    #[arg(long, default_value_t = 1)]
+    pub jobs: usize,
+    /// Results file (JSONL); an existing one is resumed.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Run shard i of N of the manifest (`i/N`, 0-based).
+    #[arg(long)]
+    pub shard: Option<Shard>,
+    /// Shard count when the index comes from `JOB_COMPLETION_INDEX` (or Slurm without a task count).
+    #[arg(long)]
+    pub shard_count: Option<usize>,
+    /// Only the first n episodes of the manifest (after sharding).
+    #[arg(long)]
+    pub limit: Option<usize>,
+    /// Policy actions per episode (default: the suite's limit).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    /// Actions executed per policy query (default 1; 0 = the whole chunk).
+    #[arg(long, default_value_t = 1)]
+    pub actions_per_query: usize,
+    /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub expert_grasp_offset: Option<Vec<f64>>,
+    /// Render without multisampling.
+    #[arg(long)]
+    pub fast_render: bool,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvalSummary {
+    /// Records written by this run.
+    pub written: Vec<EpisodeRecord>,
+    /// Records that were already in the file.
+    pub resumed: usize,
+}
+
+fn arms(names: &[String]) -> Result<Vec<Arm>, EvalError> {
+    names
+        .iter()
+        .map(|n| match n.trim() {
+            "baseline" => Ok(Arm::Baseline),
+            "probeact" => Ok(Arm::Probeact),
+            other => Err(EvalError::Config {
+                field: "--arms".into(),
+                reason: format!("unknown arm {other:?} (baseline, probeact)"),
+            }),
+        })
+        .collect()
+}
+
+/// The jobs this invocation owns: manifest order, both arms of an episode together.
+pub fn jobs(
+    manifest: &Manifest,
+    arms: &[Arm],
+    shard: Option<Shard>,
+    limit: Option<usize>,
+    done: &BTreeSet<(usize, Arm)>,
+) -> Vec<(Episode, Arm)> {
+    manifest
+        .episodes
+        .iter()
+        .filter(|e| shard.is_none_or(|s| s.owns(e.id)))
+        .take(limit.unwrap_or(usize::MAX))
+        .flat_map(|e| arms.iter().map(move |&a| (e.clone(), a)))
+        .filter(|(e, a)| !done.contains(&(e.id, *a)))
+        .collect()
+}
+
+/// Runs the command.
+pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
+    let manifest = Manifest::read_json(&args.manifest)?;
+    let arms = arms(&args.arms)?;
+    let config = match &args.config {
+        Some(p) => InterventionConfig::load(p)?,
+        None => InterventionConfig::default(),
+    };
+    let perception = match (args.oracle, &args.probe, args.policy) {
+        (true, _, _) => PerceptionSource::Oracle,
+        (false, Some(_), PolicyKind::Bc) => PerceptionSource::Probe,
+        (false, None, _) => {
+            return Err(EvalError::Config {
+                field: "--probe".into(),
+                reason: "give a probe file (train-probe) or --oracle".into(),
+            })
+        }
+        (false, Some(_), PolicyKind::Expert) => {
+            return Err(EvalError::Config {
+                field: "--probe".into(),
+                reason: "the scripted expert has no hidden states: use --oracle".into(),
+            })
+        }
+    };
+    if args.policy == PolicyKind::Bc && args.weights.is_none() {
+        return Err(EvalError::Config {
+            field: "--weights".into(),
+            reason: "--policy bc needs a weight file".into(),
+        });
+    }
+    let shard = Shard::resolve(args.shard, args.shard_count)?;
+    let (mut results, old) = Results::open::<EpisodeRecord>(&args.out)?;
+    let done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
+    let todo = jobs(&manifest, &arms, shard, args.limit, &done);
+    let run_config = RunConfig {
+        max_steps: args.max_steps,
+        actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
+        probe_layer: args.probe_layer,
+        perception,
+        privileged_flush_target: true,
+    };
+    let paths = DataPaths::from_env();
+    let bar = progress(todo.len(), args.quiet);
+    tch::set_num_threads(1);
+    let mut written = Vec::new();
+    let split = manifest.config.split.clone();
+    let subtasks = 1;
+    let r = run_pool(
+        todo,
+        args.jobs,
+        || Worker::new(args, &config, subtasks),
+        |w, (ep, arm)| w.episode(&paths, &ep, arm, &split, &run_config, args.fast_render),
+        |rec: EpisodeRecord| {
+            results.append(&rec)?;
+            bar.inc(1);
+            bar.set_message(format!("{} #{} {}", rec.arm.name(), rec.id, if rec.success { "ok" } else { "fail" }));
+            written.push(rec);
+            Ok(())
+        },
+    );
+    bar.finish_and_clear();
+    r?;
+    print!("{}", summary(&written, old.len(), results.path()));
+    Ok(EvalSummary {
+        written,
+        resumed: old.len(),
+    })
+}
+
+fn progress(n: usize, quiet: bool) -> ProgressBar {
+    let bar = if quiet {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(n as u64)
+    };
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// The one-paragraph summary printed at the end.
+pub fn summary(written: &[EpisodeRecord], resumed: usize, out: &Path) -> String {
+    let mut s = format!(
+        "{} records written to {} ({} were already there)\n",
+        written.len(),
+        out.display(),
+        resumed
+    );
+    for arm in [Arm::Baseline, Arm::Probeact] {
+        let r: Vec<_> = written.iter().filter(|r| r.arm == arm).collect();
+        if r.is_empty() {
+            continue;
+        }
+        let ok = r.iter().filter(|r| r.success).count();
+        let err = r.iter().filter(|r| r.error.is_some()).count();
+        s += &format!("  {:<9} success {ok}/{} ({err} errored)\n", arm.name(), r.len());
+    }
+    s
+}
+
+type Chain = crate::intervention::DefaultIntervention<Box<dyn Probe>>;
+
+struct Worker {
+    policy: Box<dyn Policy>,
+    chain: Chain,
+    image_size: Option<u32>,
+}
+
+impl Worker {
+    fn new(args: &EvalArgs, config: &InterventionConfig, subtasks: usize) -> Result<Self, EvalError> {
+        let (policy, image_size): (Box<dyn Policy>, _) = match args.policy {
+            PolicyKind::Bc => {
+                let path = args.weights.as_ref().ok_or(EvalError::Config {
+                    field: "--weights".into(),
+                    reason: "missing".into(),
+                })?;
+                let (mut p, _) = BcPolicy::load(path, tch::Device::Cpu)?;
+                let size = p.config().image_size as u32;
+                if args.oracle {
+                    p.set_hidden_layers(Vec::new())?;
+                }
+                (Box::new(p), Some(size))
+            }
+            PolicyKind::Expert => {
+                let mut c = ExpertConfig::default();
+                if let Some(v) = &args.expert_grasp_offset {
+                    let [x, y, z] = v.as_slice() else {
+                        return Err(EvalError::Config {
+                            field: "--expert-grasp-offset".into(),
+                            reason: format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
+                        });
+                    };
+                    c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+                }
+                (Box::new(ScriptedExpert::new(c)), None)
+            }
+        };
+        let probe: Box<dyn Probe> = match (&args.probe, args.oracle) {
+            (Some(p), false) => Box::new(TrainedProbe::load(p, tch::Device::Cpu)?),
+            _ => Box::new(FixedProbe::default()),
+        };
+        Ok(Self {
+            policy,
+            chain: from_config(probe, config, subtasks)?,
+            image_size,
+        })
+    }
+
+    fn episode(
+        &mut self,
+        paths: &DataPaths,
+        ep: &Episode,
+        arm: Arm,
+        split: &str,
+        run: &RunConfig,
+        fast_render: bool,
+    ) -> EpisodeRecord {
+        let spec = EpisodeSpec {
+            id: ep.id,
+            init: ep.init_state,
+            seed: ep.seed,
+            category: category_name(ep.category),
+            level: ep.level,
+            split: split.to_string(),
+        };
+        let env = (|| -> Result<Env, EvalError> {
+            let mut env = Env::with_perturbation(paths, ep.suite, &ep.task, EnvConfig::default(), &ep.perturbation)?;
+            if let Some(size) = self.image_size {
+                env.enable_cameras(CameraConfig {
+                    size,
+                    preset: if fast_render { Preset::Fast } else { Preset::Robosuite },
+                    ..CameraConfig::default()
+                })?;
+            }
+            Ok(env)
+        })();
+        match env {
+            Ok(mut env) => run_arm(&mut env, self.policy.as_mut(), &mut self.chain, &spec, arm, run),
+            Err(e) => EpisodeRecord::errored(
+                &spec,
+                arm,
+                ep.suite.name(),
+                &ep.task,
+                run.perception,
+                e.to_string(),
+            ),
+        }
+    }
+}
+
+/// The category's name as manifests and tables write it (`robot_init`, `sensor_noise`, ...).
+pub fn category_name(c: probeact_sim_libero::perturb::Category) -> String {
+    serde_json::to_value(c)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_else(|| format!("{c:?}"))
+}
