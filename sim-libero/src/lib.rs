@@ -14,7 +14,10 @@
 //! - [`paths`]: where the installed data live ([`DataPaths`]).
 //!
 //! Running it:
-//! - [`env`](mod@env): [`Env`] — reset from an init state, [`Env::step`] with 7-D actions → [`StepResult`].
+//! - [`env`](mod@env): [`Env`] — reset from an init state, [`Env::step`] with 7-D actions → [`StepResult`];
+//!   [`Env::with_perturbation`] applies one of LIBERO-plus's perturbations to the live scene.
+//! - [`perturb`]: the seven perturbation categories as data ([`perturb::Perturbation`]) and the benchmark
+//!   manifest ([`perturb::Manifest`]).
 //! - [`controller`]: robosuite's OSC_POSE and the Panda gripper.
 //! - [`predicates`]: On / In / Open / Close / TurnOn / TurnOff.
 //! - [`placement`]: seeded fixture placement ([`Pose`]).

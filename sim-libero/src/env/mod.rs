@@ -307,7 +307,9 @@ impl Env {
         self.sample_policy_obs()
     }
 
-    /// The camera images of the last policy observation (None until [`Env::enable_cameras`]).
+    /// The camera images of the last policy observation (None until [`Env::enable_cameras`]); under a
+    /// sensor-noise perturbation the `agentview` image is the corrupted one (frame index = observations since the
+    /// reset), the wrist image never is.
     pub fn images(&self) -> Option<&crate::render::Images> {
         self.images.as_ref()
     }
@@ -347,7 +349,9 @@ impl Env {
         if let Some(c) = self.cameras.as_mut() {
             let mut images = c.render(&mut self.data)?;
             if let Some(a) = &self.applied {
-                images.agentview = a.perturbation.agentview_image(images.agentview, self.frame)?;
+                images.agentview = a
+                    .perturbation
+                    .agentview_image(images.agentview, self.frame)?;
             }
             self.frame += 1;
             self.images = Some(images);
@@ -378,7 +382,8 @@ impl Env {
         &self.data
     }
 
-    /// Renders agentview and the hand camera of the current state with `cameras` (made for this env's model).
+    /// Renders agentview and the hand camera of the current state with `cameras` (made for this env's model):
+    /// the scene as it is (camera, lights, textures, layout perturbed), without sensor noise.
     pub fn render(
         &mut self,
         cameras: &mut crate::render::Cameras,

@@ -18,9 +18,12 @@
 //!
 //! Region shift: LIBERO-plus regenerates init states from shifted regions; we cannot, so every object and
 //! fixture placed in a workspace region moves rigidly by that region's shift (objects on or in another instance
-//! follow it; see [`crate::perturb::layout::instance_shifts`]). If that makes two geoms interpenetrate (contact
-//! distance below −[`PENETRATION`] where the nominal state had no such contact), the shifts are halved, then
-//! quartered, then dropped; what the levels give after this is measured in the crate README. The 10 no-op actions
+//! follow it; see [`crate::perturb::layout::instance_shifts`]). LIBERO's init regions are packed (a bowl
+//! "between the plate and the ramekin"), so independent shifts can push one object into another: every instance
+//! involved in a new interpenetration (contact distance below −[`PENETRATION`] for a geom pair that was not that
+//! deep in the nominal state) steps down to 1/2, 1/4, then 0 of its shift, round by round, while the others keep
+//! theirs (LIBERO-plus's regenerated init states avoid collisions by resampling; this is our substitute). What
+//! the levels give after this is measured in the crate README. The 10 no-op actions
 //! of the protocol settle the shifted objects, as they settle the nominal init states (which are not at rest).
 
 use super::Env;
@@ -50,11 +53,23 @@ pub(crate) struct Applied {
     distractor: Option<(Placement, u64)>,
 }
 
+/// The instances a region shift moves.
 struct Shift {
-    /// qpos address of each shifted object's free joint, and its shift.
-    objects: Vec<(usize, [f64; 2])>,
-    /// Each shifted fixture: name, root body, shift.
-    fixtures: Vec<(String, usize, [f64; 2])>,
+    items: Vec<ShiftItem>,
+}
+
+struct ShiftItem {
+    target: Target,
+    /// Root body (a worldbody child), to find the instance of a contact's geoms.
+    body: usize,
+    shift: [f64; 2],
+}
+
+enum Target {
+    /// A movable object: qpos address of its free joint.
+    Object(usize),
+    /// A fixture: its name (its pose is in the model).
+    Fixture(String),
 }
 
 impl Env {
@@ -114,8 +129,8 @@ impl Env {
 
     fn apply_parts(&mut self, a: &Applied) -> Result<()> {
         if let Some(q) = a.robot_qpos {
-            for i in 0..7 {
-                self.data.qpos_mut()[self.ids.arm_qpos[i]] = q[i];
+            for (i, qi) in q.iter().enumerate() {
+                self.data.qpos_mut()[self.ids.arm_qpos[i]] = *qi;
                 self.data.qvel_mut()[self.ids.arm_dof[i]] = 0.0;
             }
             self.data.forward();
@@ -133,20 +148,36 @@ impl Env {
         Ok(())
     }
 
+    /// Moves every shifted instance; instances that then interpenetrate something new step down to 1/2, 1/4,
+    /// then 0 of their shift, round by round, until nothing new interpenetrates (all at 0 is the nominal state).
     fn shift_layout(&mut self, s: &Shift) -> Result<()> {
         let nominal = penetrations(&self.data);
         let model = self.data.model().clone();
         let qpos = self.data.qpos().to_vec();
         let fixtures = self.fixtures.clone();
-        for scale in [1.0, 0.5, 0.25, 0.0] {
+        let roots: Vec<usize> = model.body_rootid().iter().map(|b| super::idx(*b)).collect();
+        let geom_root = |g: i32| roots[super::idx(model.geom_bodyid()[super::idx(g)])];
+        let mut notch = vec![0usize; s.items.len()];
+        const SCALES: [f64; 4] = [1.0, 0.5, 0.25, 0.0];
+        loop {
             let mut m = model.clone();
             self.fixtures = fixtures.clone();
-            for (name, body, [dx, dy]) in &s.fixtures {
-                let pos = &mut m.body_pos_mut()[*body];
-                pos[0] += scale * dx;
-                pos[1] += scale * dy;
-                if let Some(p) = self.fixtures.get_mut(name) {
-                    p.pos = m.body_pos()[*body];
+            let mut q = qpos.clone();
+            for (item, n) in s.items.iter().zip(&notch) {
+                let [dx, dy] = item.shift.map(|v| v * SCALES[*n]);
+                match &item.target {
+                    Target::Object(adr) => {
+                        q[*adr] += dx;
+                        q[adr + 1] += dy;
+                    }
+                    Target::Fixture(name) => {
+                        let pos = &mut m.body_pos_mut()[item.body];
+                        pos[0] += dx;
+                        pos[1] += dy;
+                        if let Some(p) = self.fixtures.get_mut(name) {
+                            p.pos = m.body_pos()[item.body];
+                        }
+                    }
                 }
             }
             self.data
@@ -154,23 +185,28 @@ impl Env {
                 .map_err(|e| SimError::Mujoco {
                     message: format!("{e}"),
                 })?;
-            self.data.qpos_mut().copy_from_slice(&qpos);
-            for (adr, [dx, dy]) in &s.objects {
-                self.data.qpos_mut()[*adr] += scale * dx;
-                self.data.qpos_mut()[adr + 1] += scale * dy;
-            }
+            self.data.qpos_mut().copy_from_slice(&q);
             self.data.forward();
-            let now = penetrations(&self.data);
-            let new = now.iter().any(|(pair, d)| {
-                nominal
-                    .get(pair)
-                    .is_none_or(|d0| *d < d0 - PENETRATION)
-            });
-            if !new {
-                break;
+            let mut involved = vec![false; s.items.len()];
+            for ((a, b), d) in penetrations(&self.data) {
+                if nominal.get(&(a, b)).is_some_and(|d0| d >= d0 - PENETRATION) {
+                    continue;
+                }
+                for (k, item) in s.items.iter().enumerate() {
+                    involved[k] |= item.body == geom_root(a) || item.body == geom_root(b);
+                }
+            }
+            let mut stepped = false;
+            for (n, inv) in notch.iter_mut().zip(involved) {
+                if inv && *n + 1 < SCALES.len() {
+                    *n += 1;
+                    stepped = true;
+                }
+            }
+            if !stepped {
+                return Ok(());
             }
         }
-        Ok(())
     }
 }
 
@@ -240,7 +276,9 @@ fn apply_light(m: &mut MjModel, l: &LightPerturb) -> Result<()> {
     for i in 0..m.light_dir().len() {
         if m.light_bodyid()[i] != 0 {
             return Err(SimError::Compose {
-                message: format!("light {i} is not a worldbody light; its direction would be body-relative"),
+                message: format!(
+                    "light {i} is not a worldbody light; its direction would be body-relative"
+                ),
             });
         }
         let s = l.intensity_scale as f32;
@@ -257,29 +295,44 @@ fn apply_light(m: &mut MjModel, l: &LightPerturb) -> Result<()> {
 fn shift_ids(env: &Env, level: u8, seed: u64) -> Result<Shift> {
     let shifts = instance_shifts(&env.problem, level, seed)?;
     let m = &env.base_model;
-    let mut objects = Vec::new();
+    let mut items = Vec::new();
     for o in &env.scene.objects {
-        let (Some(d), Some(j)) = (shifts.get(&o.name), o.joints.iter().find(|j| j.ends_with("_joint0"))) else {
+        let (Some(d), Some(j)) = (
+            shifts.get(&o.name),
+            o.joints.iter().find(|j| j.ends_with("_joint0")),
+        ) else {
             continue;
         };
         let jid = super::id(m, MjtObjBase::mjOBJ_JOINT, j, "joint")?;
         if m.jnt_type()[jid] == MjtJoint::mjJNT_FREE {
-            objects.push((super::idx(m.jnt_qposadr()[jid]), *d));
+            items.push(ShiftItem {
+                target: Target::Object(super::idx(m.jnt_qposadr()[jid])),
+                body: super::id(m, MjtObjBase::mjOBJ_BODY, &o.root_body, "body")?,
+                shift: *d,
+            });
         }
     }
-    let fixtures = env
-        .ids
-        .fixture_bodies
-        .iter()
-        .filter_map(|(n, b)| shifts.get(n).map(|d| (n.clone(), *b, *d)))
-        .collect();
-    Ok(Shift { objects, fixtures })
+    for (n, b) in &env.ids.fixture_bodies {
+        if let Some(d) = shifts.get(n) {
+            items.push(ShiftItem {
+                target: Target::Fixture(n.clone()),
+                body: *b,
+                shift: *d,
+            });
+        }
+    }
+    Ok(Shift { items })
 }
 
 fn placement(env: &Env, inst: &SceneInstance) -> Result<Placement> {
     let m = &env.base_model;
     let body = super::id(m, MjtObjBase::mjOBJ_BODY, &inst.root_body, "body")?;
-    let joint = super::id(m, MjtObjBase::mjOBJ_JOINT, &format!("{}_joint0", inst.name), "joint")?;
+    let joint = super::id(
+        m,
+        MjtObjBase::mjOBJ_JOINT,
+        &format!("{}_joint0", inst.name),
+        "joint",
+    )?;
     let nbody = m.body_parentid().len();
     let support = match m.name_to_id(MjtObjBase::mjOBJ_BODY, env.scene.arena.workspace_body) {
         Some(ws) => (0..nbody)
@@ -295,10 +348,20 @@ fn placement(env: &Env, inst: &SceneInstance) -> Result<Placement> {
     };
     let ws = env.problem.class.workspace_name();
     let off = env.scene.arena.workspace_offset;
-    let mut area = [f64::INFINITY, f64::INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY];
+    let mut area = [
+        f64::INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::NEG_INFINITY,
+    ];
     for r in env.problem.regions.iter().filter(|r| r.target == ws) {
         for [x0, y0, x1, y1] in &r.ranges {
-            area = [area[0].min(x0 + off[0]), area[1].min(y0 + off[1]), area[2].max(x1 + off[0]), area[3].max(y1 + off[1])];
+            area = [
+                area[0].min(x0 + off[0]),
+                area[1].min(y0 + off[1]),
+                area[2].max(x1 + off[0]),
+                area[3].max(y1 + off[1]),
+            ];
         }
     }
     if !area.iter().all(|v| v.is_finite()) {

@@ -110,7 +110,24 @@ pub fn instance_shifts(
     Ok(out)
 }
 
-/// The object assets a distractor can be, as `family/name`, sorted.
+/// Whether every `file` attribute of the MJCF at `xml` names an existing file (relative to its folder). Two
+/// shipped assets (`basin_faucet_base`, `basin_faucet_movable`) point at their authors' home directories and
+/// cannot be loaded; LIBERO never loads them on their own.
+fn files_resolve(xml: &std::path::Path) -> bool {
+    let Ok(root) = crate::xml::Element::from_file(xml) else {
+        return false;
+    };
+    let folder = xml.parent().unwrap_or(std::path::Path::new("/"));
+    let mut ok = true;
+    root.walk(&mut |e| {
+        if let Some(f) = e.get("file") {
+            ok &= folder.join(f).is_file();
+        }
+    });
+    ok
+}
+
+/// The object assets a distractor can be, as `family/name`, sorted (those whose files all exist).
 pub fn shipped_objects(paths: &DataPaths) -> Result<Vec<String>> {
     let mut out = Vec::new();
     for family in DISTRACTOR_FAMILIES {
@@ -123,7 +140,8 @@ pub fn shipped_objects(paths: &DataPaths) -> Result<Vec<String>> {
             let Ok(name) = e.file_name().into_string() else {
                 continue;
             };
-            if e.path().join(format!("{name}.xml")).is_file() {
+            let xml = e.path().join(format!("{name}.xml"));
+            if xml.is_file() && files_resolve(&xml) {
                 out.push(format!("{family}/{name}"));
             }
         }
@@ -206,5 +224,6 @@ mod tests {
             o.len() > 30 && o.iter().any(|n| n == "stable_hope_objects/alphabet_soup"),
             "{o:?}"
         );
+        assert!(!o.iter().any(|n| n.contains("basin_faucet_base")), "{o:?}");
     }
 }

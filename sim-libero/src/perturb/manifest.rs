@@ -213,7 +213,7 @@ impl Manifest {
         })
     }
 
-    /// Writes pretty JSON to `path`.
+    /// Writes pretty JSON to `path` (read it back with [`Manifest::read_json`]).
     pub fn write_json(&self, path: &Path) -> Result<()> {
         let json = serde_json::to_string_pretty(self).map_err(|e| SimError::Json {
             path: path.to_path_buf(),
@@ -226,11 +226,23 @@ impl Manifest {
     }
 
     /// Reads and checks a manifest (ids in order, categories consistent, values in range, seeds unique and
-    /// outside `exclude_seeds`, init states 0…49).
-    pub fn load_json(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
+    /// outside `exclude_seeds`, init states 0…49). A missing file is a [`SimError::Json`] saying so and how to
+    /// make one; malformed JSON names serde's line and column; a bad episode is named by its index.
+    pub fn read_json(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| {
+            if source.kind() == std::io::ErrorKind::NotFound {
+                SimError::Json {
+                    path: path.to_path_buf(),
+                    message: "no such manifest file (write one with Manifest::write_json, e.g. \
+                              `cargo run -p probeact-sim-libero --example manifest -- default OUT.json`)"
+                        .into(),
+                }
+            } else {
+                SimError::Io {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            }
         })?;
         let m: Manifest = serde_json::from_str(&text).map_err(|e| SimError::Json {
             path: path.to_path_buf(),

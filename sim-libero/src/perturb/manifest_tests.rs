@@ -65,15 +65,22 @@ fn build_is_deterministic_and_round_trips() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("m.json");
     a.write_json(&path).unwrap();
-    assert_eq!(Manifest::load_json(&path).unwrap(), a);
+    assert_eq!(Manifest::read_json(&path).unwrap(), a);
     // A tampered file is refused with the episode named.
     let text = std::fs::read_to_string(&path).unwrap();
     let tampered = text.replacen("\"init_state\": ", "\"init_state\": 9", 1);
     std::fs::write(&path, tampered).unwrap();
-    let err = Manifest::load_json(&path).unwrap_err().to_string();
+    let err = Manifest::read_json(&path).unwrap_err().to_string();
     assert!(err.contains("episode 0"), "{err}");
     std::fs::write(&path, "{").unwrap();
-    assert!(Manifest::load_json(&path).is_err());
+    assert!(Manifest::read_json(&path).is_err());
+    let missing = Manifest::read_json(&dir.join("absent.json"))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        missing.contains("absent.json") && missing.contains("no such manifest"),
+        "{missing}"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -112,7 +112,10 @@ pub fn place(d: &mut MjData<Box<MjModel>>, p: &Placement, seed: u64) -> Result<[
             b
         })
         .collect();
-    let (mut lo, mut hi) = (Vector::splat(f64::INFINITY), Vector::splat(f64::NEG_INFINITY));
+    let (mut lo, mut hi) = (
+        Vector::splat(f64::INFINITY),
+        Vector::splat(f64::NEG_INFINITY),
+    );
     for b in &local {
         for corner in 0..8 {
             let s = Vector::new(
