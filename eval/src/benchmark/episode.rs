@@ -113,6 +113,7 @@ where
         attempts: Vec::new(),
         zones: Vec::new(),
         intervention: InterventionStats::default(),
+        final_eef: None,
         wall_s: 0.0,
         chain_us: 0.0,
         policy_us: 0.0,
@@ -246,7 +247,8 @@ where
                 CommandKind::Stopped => stats.stopped_steps += 1,
                 CommandKind::Passthrough => {}
             }
-            if step.correction > 0.0 {
+            // JSON has no NaN: a non-finite correction (a NaN action, stopped) is not summed.
+            if step.correction.is_finite() && step.correction > 0.0 {
                 stats.changed_steps += 1;
                 stats.correction_sum += step.correction;
                 stats.correction_max = stats.correction_max.max(step.correction);
@@ -255,7 +257,7 @@ where
                 stats.zones_added += 1;
                 if let Some(z) = step.zones.last() {
                     let c = [z.center.x, z.center.y, z.center.z];
-                    let d = pick.map_or(f64::NAN, |p| (z.center - p).norm());
+                    let d = pick.map(|p| (z.center - p).norm());
                     rec.zones.push((c, d));
                 }
             }
@@ -288,6 +290,7 @@ where
             }
         }
     }
+    rec.final_eef = Some(last.observation.eef_pos);
     rec.probe_error_mean = (probe_err_n > 0).then(|| probe_err_sum / probe_err_n as f64);
     rec.chain_us = chain_ns as f64 / 1e3 / chain_steps.max(1) as f64;
     rec.policy_us = policy_ns as f64 / 1e3 / rec.queries.max(1) as f64;

@@ -138,9 +138,12 @@ pub struct EpisodeRecord {
     /// Grasp attempts scored from the simulator.
     pub attempts: Vec<GraspAttempt>,
     /// Centres of every zone created, and each one's distance to the true pick object then, metres.
-    pub zones: Vec<([f64; 3], f64)>,
+    pub zones: Vec<([f64; 3], Option<f64>)>,
     /// How much the chain changed.
     pub intervention: InterventionStats,
+    /// End-effector position after the last step, metres: a fingerprint of the whole trajectory (two runs
+    /// that executed one different action end elsewhere), used by the determinism and identity tests.
+    pub final_eef: Option<[f64; 3]>,
     /// Wall time of the episode, seconds.
     pub wall_s: f64,
     /// Mean wall time of the chain's step, microseconds (overhead; the policy's own is `policy_us`).
@@ -189,6 +192,7 @@ impl EpisodeRecord {
             attempts: Vec::new(),
             zones: Vec::new(),
             intervention: InterventionStats::default(),
+            final_eef: None,
             wall_s: 0.0,
             chain_us: 0.0,
             policy_us: 0.0,

@@ -13,7 +13,9 @@ use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
-use crate::benchmark::{run_arm, run_pool, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig};
+use crate::benchmark::{
+    run_arm, run_pool, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig,
+};
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
 use crate::policy::bc::BcPolicy;
@@ -57,7 +59,10 @@ impl FromStr for Shard {
 impl Shard {
     /// The shard from `--shard`, else from Slurm (`SLURM_ARRAY_TASK_ID` / `SLURM_ARRAY_TASK_COUNT`) or a
     /// Kubernetes Indexed Job (`JOB_COMPLETION_INDEX` with `--shard-count`), else the whole manifest.
-    pub fn resolve(explicit: Option<Shard>, count_hint: Option<usize>) -> Result<Option<Shard>, EvalError> {
+    pub fn resolve(
+        explicit: Option<Shard>,
+        count_hint: Option<usize>,
+    ) -> Result<Option<Shard>, EvalError> {
         if explicit.is_some() {
             return Ok(explicit);
         }
@@ -69,7 +74,9 @@ impl Shard {
             })
         };
         let (index, count) = if let Some(i) = var("SLURM_ARRAY_TASK_ID") {
-            let n = var("SLURM_ARRAY_TASK_COUNT").map(|v| parse("SLURM_ARRAY_TASK_COUNT", v)).transpose()?;
+            let n = var("SLURM_ARRAY_TASK_COUNT")
+                .map(|v| parse("SLURM_ARRAY_TASK_COUNT", v))
+                .transpose()?;
             (parse("SLURM_ARRAY_TASK_ID", i)?, n.or(count_hint))
         } else if let Some(i) = var("JOB_COMPLETION_INDEX") {
             (parse("JOB_COMPLETION_INDEX", i)?, count_hint)
@@ -250,7 +257,12 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         |rec: EpisodeRecord| {
             results.append(&rec)?;
             bar.inc(1);
-            bar.set_message(format!("{} #{} {}", rec.arm.name(), rec.id, if rec.success { "ok" } else { "fail" }));
+            bar.set_message(format!(
+                "{} #{} {}",
+                rec.arm.name(),
+                rec.id,
+                if rec.success { "ok" } else { "fail" }
+            ));
             written.push(rec);
             Ok(())
         },
@@ -271,8 +283,10 @@ fn progress(n: usize, quiet: bool) -> ProgressBar {
         ProgressBar::new(n as u64)
     };
     bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
     bar
 }
@@ -292,7 +306,11 @@ pub fn summary(written: &[EpisodeRecord], resumed: usize, out: &Path) -> String 
         }
         let ok = r.iter().filter(|r| r.success).count();
         let err = r.iter().filter(|r| r.error.is_some()).count();
-        s += &format!("  {:<9} success {ok}/{} ({err} errored)\n", arm.name(), r.len());
+        s += &format!(
+            "  {:<9} success {ok}/{} ({err} errored)\n",
+            arm.name(),
+            r.len()
+        );
     }
     s
 }
@@ -306,7 +324,11 @@ struct Worker {
 }
 
 impl Worker {
-    fn new(args: &EvalArgs, config: &InterventionConfig, subtasks: usize) -> Result<Self, EvalError> {
+    fn new(
+        args: &EvalArgs,
+        config: &InterventionConfig,
+        subtasks: usize,
+    ) -> Result<Self, EvalError> {
         let (policy, image_size): (Box<dyn Policy>, _) = match args.policy {
             PolicyKind::Bc => {
                 let path = args.weights.as_ref().ok_or(EvalError::Config {
@@ -363,18 +385,35 @@ impl Worker {
             split: split.to_string(),
         };
         let env = (|| -> Result<Env, EvalError> {
-            let mut env = Env::with_perturbation(paths, ep.suite, &ep.task, EnvConfig::default(), &ep.perturbation)?;
+            let mut env = Env::with_perturbation(
+                paths,
+                ep.suite,
+                &ep.task,
+                EnvConfig::default(),
+                &ep.perturbation,
+            )?;
             if let Some(size) = self.image_size {
                 env.enable_cameras(CameraConfig {
                     size,
-                    preset: if fast_render { Preset::Fast } else { Preset::Robosuite },
+                    preset: if fast_render {
+                        Preset::Fast
+                    } else {
+                        Preset::Robosuite
+                    },
                     ..CameraConfig::default()
                 })?;
             }
             Ok(env)
         })();
         match env {
-            Ok(mut env) => run_arm(&mut env, self.policy.as_mut(), &mut self.chain, &spec, arm, run),
+            Ok(mut env) => run_arm(
+                &mut env,
+                self.policy.as_mut(),
+                &mut self.chain,
+                &spec,
+                arm,
+                run,
+            ),
             Err(e) => EpisodeRecord::errored(
                 &spec,
                 arm,
