@@ -1,0 +1,135 @@
+//! `probeact demo`: the README's main job. A small paired comparison on the shipped weights: a few
+//! libero_spatial episodes under camera and robot-init perturbations (the paper's largest gains) and nominal
+//! scenes, baseline vs ProbeAct, then the report's tables. About 10 minutes on a 2-core machine.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use probeact_sim_libero::perturb::manifest::ManifestInputs;
+use probeact_sim_libero::perturb::{Category, Manifest, ManifestConfig};
+use probeact_sim_libero::{DataPaths, Suite};
+
+use super::eval_cmd::{self, EvalArgs, PolicyKind};
+use super::report::{self, ReportArgs};
+use crate::error::EvalError;
+
+/// The shipped policy weights (f16, see `eval/weights/bc_spatial.manifest.json`).
+pub const SHIPPED_WEIGHTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/weights/bc_spatial.safetensors");
+/// The shipped probe for those weights.
+pub const SHIPPED_PROBE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/weights/probe_spatial.safetensors");
+
+/// Options of `demo`.
+#[derive(Debug, Clone, Args)]
+pub struct DemoArgs {
+    /// Episodes per category (camera, robot_init, none).
+    #[arg(long, default_value_t = 2)]
+    pub per_category: usize,
+    /// Worker threads.
+    #[arg(long, default_value_t = 2)]
+    pub jobs: usize,
+    /// Output directory (results.jsonl, report.md, CSVs, plot); an existing run there is resumed.
+    #[arg(long, default_value = "demo-out")]
+    pub out: PathBuf,
+    /// Policy weights.
+    #[arg(long, default_value = SHIPPED_WEIGHTS)]
+    pub weights: PathBuf,
+    /// Probe file (hidden-state layer in `--probe-layer`).
+    #[arg(long, default_value = SHIPPED_PROBE)]
+    pub probe: PathBuf,
+    /// Hidden-state layer the probe reads.
+    #[arg(long, default_value_t = 1)]
+    pub probe_layer: usize,
+    /// Use the simulator oracle instead of the probe.
+    #[arg(long)]
+    pub oracle: bool,
+}
+
+/// The demo's episodes: the first `per_category` of camera, robot-init and nominal on libero_spatial, each
+/// from a different task (seeds from the manifest's own stream, split "demo").
+pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest, EvalError> {
+    let mut config = ManifestConfig {
+        name: "demo".into(),
+        split: "demo".into(),
+        suites: vec![Suite::Spatial],
+        ..ManifestConfig::default()
+    };
+    config.episodes_per_task = [Category::None, Category::Camera, Category::RobotInit]
+        .into_iter()
+        .map(|c| (c, 1))
+        .collect();
+    let inputs = ManifestInputs::from_data(paths, &config.suites)?;
+    let mut m = Manifest::build(&config, &inputs)?;
+    let mut kept = Vec::new();
+    for c in [Category::None, Category::Camera, Category::RobotInit] {
+        kept.extend(
+            m.episodes
+                .iter()
+                .filter(|e| e.category == c)
+                .take(per_category)
+                .cloned(),
+        );
+    }
+    m.episodes = kept;
+    Ok(m)
+}
+
+/// Runs the demo and returns the report's Markdown.
+pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
+    let missing = |p: &Path, what: &str| EvalError::Config {
+        field: what.into(),
+        reason: format!(
+            "{} does not exist (a clean checkout ships it under eval/weights/; pass another with --{what})",
+            p.display()
+        ),
+    };
+    if !args.weights.exists() {
+        return Err(missing(&args.weights, "weights"));
+    }
+    let oracle = args.oracle || !args.probe.exists();
+    if oracle && !args.oracle {
+        eprintln!(
+            "NOTE: no probe at {}; the chain's perception is the simulator oracle for this run",
+            args.probe.display()
+        );
+    }
+    std::fs::create_dir_all(&args.out).map_err(|source| EvalError::Io {
+        path: args.out.clone(),
+        source,
+    })?;
+    let manifest_path = args.out.join("manifest.json");
+    let m = demo_manifest(&DataPaths::from_env(), args.per_category)?;
+    m.write_json(&manifest_path)?;
+    println!(
+        "demo: {} libero_spatial episodes × {{baseline, probeact}} on {} workers -> {}",
+        m.episodes.len(),
+        args.jobs,
+        args.out.display()
+    );
+    let results = args.out.join("results.jsonl");
+    eval_cmd::run(&EvalArgs {
+        manifest: manifest_path,
+        policy: PolicyKind::Bc,
+        weights: Some(args.weights.clone()),
+        probe: (!oracle).then(|| args.probe.clone()),
+        oracle,
+        probe_layer: args.probe_layer,
+        config: None,
+        arms: vec!["baseline".into(), "probeact".into()],
+        jobs: args.jobs,
+        out: results.clone(),
+        shard: None,
+        shard_count: None,
+        limit: None,
+        max_steps: None,
+        actions_per_query: 1,
+        expert_grasp_offset: None,
+        fast_render: false,
+        quiet: false,
+    })?;
+    let md = report::run(&ReportArgs {
+        results: vec![results],
+        out: args.out.clone(),
+        table5: None,
+    })?;
+    Ok(md)
+}
