@@ -1,0 +1,172 @@
+//! Table 1 (success per perturbation category, paired), Table 4 (steps by pair outcome) and the list of
+//! episodes ProbeAct broke.
+
+use std::collections::BTreeMap;
+
+use super::pairing::{Pair, Paired};
+use super::stats::{mcnemar_exact, mean, wilson};
+use super::table::{opt, pct, Table};
+
+/// Paired success counts of one category (or the total).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CategoryCounts {
+    /// Category name, or `total`.
+    pub category: String,
+    /// Pairs.
+    pub n: usize,
+    /// Baseline successes among them.
+    pub baseline: usize,
+    /// ProbeAct successes among them.
+    pub probeact: usize,
+    /// Rescued (b).
+    pub rescued: usize,
+    /// Broken (c).
+    pub broken: usize,
+}
+
+impl CategoryCounts {
+    fn of(category: &str, pairs: &[&Pair<'_>]) -> Self {
+        Self {
+            category: category.to_string(),
+            n: pairs.len(),
+            baseline: pairs.iter().filter(|p| p.baseline.success).count(),
+            probeact: pairs.iter().filter(|p| p.probeact.success).count(),
+            rescued: pairs.iter().filter(|p| p.rescued()).count(),
+            broken: pairs.iter().filter(|p| p.broken()).count(),
+        }
+    }
+}
+
+/// Per-category counts in category-name order, the total last.
+#[must_use]
+pub fn category_counts(paired: &Paired<'_>) -> Vec<CategoryCounts> {
+    let mut by_cat: BTreeMap<&str, Vec<&Pair<'_>>> = BTreeMap::new();
+    for p in &paired.pairs {
+        by_cat.entry(p.category()).or_default().push(p);
+    }
+    // Categories whose every episode was excluded still get a row (n = 0), so the exclusion shows.
+    for c in paired.excluded.keys() {
+        by_cat.entry(c.as_str()).or_default();
+    }
+    let mut out: Vec<CategoryCounts> = by_cat
+        .iter()
+        .map(|(c, v)| CategoryCounts::of(c, v))
+        .collect();
+    let all: Vec<&Pair<'_>> = paired.pairs.iter().collect();
+    out.push(CategoryCounts::of("total", &all));
+    out
+}
+
+fn rate_ci(k: usize, n: usize) -> String {
+    match wilson(k, n) {
+        Some((l, h)) => format!("{} [{}, {}]", pct(k as f64 / n as f64), pct(l), pct(h)),
+        None => "–".into(),
+    }
+}
+
+/// Table 1.
+#[must_use]
+pub fn table1(paired: &Paired<'_>, counts: &[CategoryCounts]) -> Table {
+    let mut t = Table::new(
+        "table1",
+        "Table 1: success per perturbation category, baseline vs ProbeAct (paired)",
+        &[
+            "category",
+            "n",
+            "baseline % [95% CI]",
+            "probeact % [95% CI]",
+            "Δ pp",
+            "rescued",
+            "broken",
+            "McNemar p",
+            "errored (baseline/probeact)",
+            "unpaired",
+        ],
+    );
+    for c in counts {
+        let ex = if c.category == "total" {
+            paired.excluded.values().fold((0, 0, 0), |a, e| {
+                (
+                    a.0 + e.errored_baseline,
+                    a.1 + e.errored_probeact,
+                    a.2 + e.unpaired,
+                )
+            })
+        } else {
+            paired.excluded.get(&c.category).map_or((0, 0, 0), |e| {
+                (e.errored_baseline, e.errored_probeact, e.unpaired)
+            })
+        };
+        let diff = (c.n > 0).then(|| 100.0 * (c.probeact as f64 - c.baseline as f64) / c.n as f64);
+        t.row(vec![
+            c.category.clone(),
+            c.n.to_string(),
+            rate_ci(c.baseline, c.n),
+            rate_ci(c.probeact, c.n),
+            opt(diff, 1),
+            c.rescued.to_string(),
+            c.broken.to_string(),
+            format!("{:.4}", mcnemar_exact(c.rescued, c.broken)),
+            format!("{}/{}", ex.0, ex.1),
+            ex.2.to_string(),
+        ]);
+    }
+    t.note("n: episodes with both arms present and neither errored; both rates are over these same n episodes.");
+    t.note("95 % Wilson score intervals; Δ = ProbeAct − baseline in percentage points on the paired episodes.");
+    t.note("rescued = baseline fail → ProbeAct success (b); broken = baseline success → ProbeAct fail (c); \
+            exact two-sided McNemar p on b and c.");
+    t.note("errored episodes are neither successes nor failures and are left out of every rate.");
+    t
+}
+
+/// Table 4: mean steps of both arms on both-succeed, rescued, broken and both-fail pairs.
+#[must_use]
+pub fn table4(paired: &Paired<'_>) -> Table {
+    let mut t = Table::new(
+        "table4",
+        "Table 4: mean control steps by paired outcome",
+        &["outcome", "n", "baseline steps", "probeact steps"],
+    );
+    type Sel = fn(&Pair<'_>) -> bool;
+    let groups: [(&str, Sel); 4] = [
+        ("both succeed", |p| p.baseline.success && p.probeact.success),
+        ("rescued", |p| p.rescued()),
+        ("broken", |p| p.broken()),
+        ("both fail", |p| !p.baseline.success && !p.probeact.success),
+    ];
+    for (name, sel) in groups {
+        let g: Vec<&Pair<'_>> = paired.pairs.iter().filter(|p| sel(p)).collect();
+        let steps =
+            |f: fn(&Pair<'_>) -> usize| mean(&g.iter().map(|p| f(p) as f64).collect::<Vec<_>>());
+        t.row(vec![
+            name.into(),
+            g.len().to_string(),
+            opt(steps(|p| p.baseline.steps), 1),
+            opt(steps(|p| p.probeact.steps), 1),
+        ]);
+    }
+    t.note("A failed episode runs to the suite's step limit, so steps on failures mostly measure that limit.");
+    t
+}
+
+/// The episodes ProbeAct broke (baseline success, ProbeAct failure).
+#[must_use]
+pub fn broken_table(paired: &Paired<'_>) -> Table {
+    let mut t = Table::new(
+        "broken",
+        "Episodes ProbeAct broke (baseline success, ProbeAct failure)",
+        &["id", "suite", "task", "category", "level", "seed"],
+    );
+    for p in paired.pairs.iter().filter(|p| p.broken()) {
+        let r = p.probeact;
+        t.row(vec![
+            r.id.to_string(),
+            r.suite.clone(),
+            r.task.clone(),
+            r.category.clone(),
+            r.level.to_string(),
+            r.seed.to_string(),
+        ]);
+    }
+    t
+}
