@@ -28,6 +28,7 @@ pub mod error;
 pub mod intervention;
 pub mod kinematics;
 pub mod policy;
+pub mod report;
 
 pub use episode::{run_episode, EpisodeConfig, EpisodeOutcome};
 pub use error::{EvalError, PolicyError};

@@ -170,7 +170,8 @@ pub struct EvalSummary {
     pub resumed: usize,
 }
 
-fn arms(names: &[String]) -> Result<Vec<Arm>, EvalError> {
+/// Parses `--arms`.
+pub fn arms(names: &[String]) -> Result<Vec<Arm>, EvalError> {
     names
         .iter()
         .map(|n| match n.trim() {

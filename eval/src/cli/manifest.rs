@@ -68,17 +68,19 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
             .categories
             .iter()
             .map(|n| {
-                serde_json::from_value(serde_json::Value::String(n.trim().to_string())).map_err(|_| {
-                    EvalError::Config {
+                serde_json::from_value(serde_json::Value::String(n.trim().to_string())).map_err(
+                    |_| EvalError::Config {
                         field: "--categories".into(),
                         reason: format!("unknown category {n:?}"),
-                    }
-                })
+                    },
+                )
             })
             .collect::<Result<_, _>>()?;
         c.episodes_per_task.retain(|k, _| keep.contains(k));
         for k in keep {
-            c.episodes_per_task.entry(k).or_insert(args.per_category.unwrap_or(1));
+            c.episodes_per_task
+                .entry(k)
+                .or_insert(args.per_category.unwrap_or(1));
         }
     }
     if args.nominal > 0 {

@@ -2,9 +2,11 @@
 
 pub mod bc_eval;
 pub mod collect_demos;
+pub mod demo;
 pub mod eval_cmd;
-pub mod manifest;
 pub mod expert_eval;
+pub mod manifest;
+pub mod merge;
 pub mod probe_data;
 pub mod report;
 pub mod train_policy;
@@ -38,6 +40,10 @@ pub enum Command {
     TrainProbe(train_probe::TrainProbeArgs),
     /// A benchmark manifest × {baseline, ProbeAct}: per-episode JSONL, resumable, shardable.
     Eval(eval_cmd::EvalArgs),
+    /// The README's main job: a small baseline-vs-ProbeAct comparison on the shipped weights, with tables.
+    Demo(demo::DemoArgs),
+    /// Joins sharded results files, rejecting duplicates and listing missing episodes.
+    Merge(merge::MergeArgs),
     /// Writes a deterministic benchmark manifest (JSON).
     Manifest(manifest::ManifestArgs),
     /// Prints the intervention config (`--defaults`: every key with its default and unit).
@@ -113,6 +119,8 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::TrainProbe(args) => train_probe::run(&args).map(|_| ()),
         Command::Eval(args) => eval_cmd::run(&args).map(|_| ()),
         Command::Config(args) => config_cmd(&args),
+        Command::Demo(args) => demo::run(&args).map(|md| print!("{md}")),
+        Command::Merge(args) => merge::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
     }
 }

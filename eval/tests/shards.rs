@@ -1,0 +1,138 @@
+//! Sharding, merging, crash safety and determinism of `probeact eval`, through the real binary as separate
+//! processes (scripted expert, simulator-oracle perception, short episodes so the suite stays fast).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use probeact_eval::benchmark::EpisodeRecord;
+
+const BIN: &str = env!("CARGO_BIN_EXE_probeact");
+
+fn dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("probeact-shards-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn manifest(d: &Path) -> PathBuf {
+    let m = d.join("m.json");
+    let ok = Command::new(BIN)
+        .args(["manifest", "--suites", "libero_spatial", "--categories", "robot_init", "--per-category", "1"])
+        .arg("--out")
+        .arg(&m)
+        .status()
+        .unwrap();
+    assert!(ok.success());
+    m
+}
+
+fn eval(m: &Path, out: &Path, extra: &[&str]) -> Command {
+    let mut c = Command::new(BIN);
+    c.args(["eval", "--policy", "expert", "--oracle", "--max-steps", "30", "--limit", "3", "--quiet"])
+        .args(["--expert-grasp-offset", "0.06,0,0"])
+        .arg("--manifest")
+        .arg(m)
+        .arg("--out")
+        .arg(out)
+        .args(extra);
+    c
+}
+
+/// A record without its timings (the only fields allowed to differ between runs).
+fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
+    r.wall_s = 0.0;
+    r.chain_us = 0.0;
+    r.policy_us = 0.0;
+    r
+}
+
+fn read(p: &Path) -> Vec<EpisodeRecord> {
+    let mut v: Vec<EpisodeRecord> = std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(|l| strip(serde_json::from_str(l).unwrap()))
+        .collect();
+    v.sort_by_key(EpisodeRecord::key);
+    v
+}
+
+#[test]
+fn shards_merged_equal_the_unsharded_run_and_worker_count_does_not_matter() {
+    let d = dir("merge");
+    let m = manifest(&d);
+    let whole = d.join("whole.jsonl");
+    assert!(eval(&m, &whole, &["--jobs", "1"]).status().unwrap().success());
+    // Two shards as separate processes, one with two workers; the --limit applies per shard, so give each
+    // the whole manifest's first 3 through the shard's own slice: use shard over a 3-episode limit instead.
+    let s0 = d.join("s0.jsonl");
+    let s1 = d.join("s1.jsonl");
+    let mut a = eval(&m, &s0, &["--shard", "0/2", "--jobs", "2"]).spawn().unwrap();
+    let mut b = Command::new(BIN);
+    b.env("SLURM_ARRAY_TASK_ID", "1").env("SLURM_ARRAY_TASK_COUNT", "2");
+    let b = eval(&m, &s1, &["--jobs", "1"]);
+    let mut b = {
+        let mut b = b;
+        b.env("SLURM_ARRAY_TASK_ID", "1").env("SLURM_ARRAY_TASK_COUNT", "2");
+        b.spawn().unwrap()
+    };
+    assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
+    let merged = d.join("merged.jsonl");
+    let st = Command::new(BIN)
+        .args(["merge", "--allow-missing", "--manifest"])
+        .arg(&m)
+        .arg("--out")
+        .arg(&merged)
+        .arg("--results")
+        .args([&s0, &s1])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (w, g) = (read(&whole), read(&merged));
+    // The unsharded run took the first 3 episodes; each shard took its first 3 of its own slice.
+    let g: Vec<EpisodeRecord> = g.into_iter().filter(|r| w.iter().any(|x| x.key() == r.key())).collect();
+    assert_eq!(w.len(), 6);
+    assert_eq!(w, g, "episode for episode");
+    // Merging a file twice is a duplicate, named.
+    let out = Command::new(BIN)
+        .args(["merge", "--allow-missing", "--manifest"])
+        .arg(&m)
+        .arg("--out")
+        .arg(d.join("dup.jsonl"))
+        .arg("--results")
+        .args([&s0, &s0])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("duplicate"), "{out:?}");
+}
+
+#[test]
+fn a_sigkilled_eval_resumes_without_loss_or_duplicates() {
+    let d = dir("kill");
+    let m = manifest(&d);
+    let reference = d.join("ref.jsonl");
+    assert!(eval(&m, &reference, &[]).status().unwrap().success());
+    let out = d.join("killed.jsonl");
+    let mut child = eval(&m, &out, &[]).spawn().unwrap();
+    // Kill it once at least one record is on disk and before it finishes.
+    let t0 = Instant::now();
+    loop {
+        let n = std::fs::read_to_string(&out).map_or(0, |s| s.lines().count());
+        if n >= 1 || t0.elapsed() > Duration::from_secs(120) {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let _ = child.kill(); // SIGKILL on Unix
+    let _ = child.wait();
+    let before = std::fs::read_to_string(&out).unwrap().lines().count();
+    assert!(before < 6, "killed too late to test anything ({before} records)");
+    assert!(eval(&m, &out, &[]).status().unwrap().success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.ends_with('\n'), "no torn last line");
+    assert_eq!(read(&out), read(&reference), "same records as an uninterrupted run, none twice");
+}
