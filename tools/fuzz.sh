@@ -33,14 +33,14 @@ seed() { # target: fills fuzz/corpus/<target> from the seeds, without overwritin
         case $t in
         bddl) # a few files of every suite
             for s in "$bddl"/*/; do
-                find "$s" -name '*.bddl' | sort | head -n 2 | while read -r f; do
+                find "$s" -name '*.bddl' | sort | sed -n '1,2p' | while read -r f; do
                     cp -n "$f" "$dir/$(basename "$(dirname "$f")")_$(basename "$f")"
                 done
             done
             ;;
         taskparse) # the instructions of those files
-            find "$bddl" -name '*.bddl' | sort | head -n 200 | while read -r f; do
-                sed -n 's/.*(:language \(.*\))[[:space:]]*$/\1/p' "$f" | head -n 1 >"$dir/lang_$(basename "$f" .bddl).txt"
+            find "$bddl" -name '*.bddl' | sort | sed -n '1,200p' | while read -r f; do
+                sed -n 's/.*(:language \(.*\))[[:space:]]*$/\1/p' "$f" | sed -n '1p' >"$dir/lang_$(basename "$f" .bddl).txt"
             done
             ;;
         esac

@@ -86,11 +86,14 @@ pub fn decode(v: &Value) -> Result<NdArray, DecodeError> {
             )))
         }
     };
-    if bytes.len() != count * width {
+    // Checked: a shape such as [2^61] of <f8 would wrap to 0 bytes and let an empty payload through.
+    let expected = count
+        .checked_mul(width)
+        .ok_or_else(|| err(format!("shape {shape:?} of {dtype} overflows")))?;
+    if bytes.len() != expected {
         return Err(err(format!(
-            "{} bytes for shape {shape:?} of {dtype} (expected {})",
+            "{} bytes for shape {shape:?} of {dtype} (expected {expected})",
             bytes.len(),
-            count * width
         )));
     }
     let data = match width {
@@ -196,6 +199,20 @@ mod tests {
         v["dtype"] = json!("<i8");
         assert!(decode(&v).unwrap_err().0.contains("unsupported dtype"));
         assert!(decode(&json!({"__numpy__": "!!", "dtype": "<f4", "shape": [0]})).is_err());
+    }
+
+    /// Regression: `count * width` overflowed (a panic with overflow checks, a wrap to 0 bytes without).
+    #[test]
+    fn huge_shape_with_empty_payload_is_rejected() {
+        for (dtype, n) in [
+            ("<f8", 1u64 << 61),
+            ("<f4", 1 << 62),
+            ("<f8", u64::MAX / 4 + 1),
+        ] {
+            let v = json!({NUMPY_KEY: "", "dtype": dtype, "shape": [n]});
+            let e = decode(&v).unwrap_err();
+            assert!(e.0.contains("overflows"), "{}", e.0);
+        }
     }
 
     #[test]

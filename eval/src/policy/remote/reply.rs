@@ -161,7 +161,8 @@ impl RemoteVla {
                     [r, c, d] => (r, c, d),
                     [t, d] => {
                         let side = (t as f64).sqrt().round() as usize;
-                        if side * side != t {
+                        // Checked: with dim 0 the token count is unbounded by the data (t up to 2^64 − 1).
+                        if side.checked_mul(side) != Some(t) {
                             return Err(proto(
                                 format!("{field}.shape"),
                                 format!("{t} tokens is not a square grid of patch tokens"),
@@ -222,5 +223,44 @@ fn not_json(text: &str, e: &serde_json::Error) -> String {
             snippet(text)
         ),
         None => format!("not JSON ({e}): {}", snippet(text)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::super::json_numpy::encode_f64;
+    use super::super::RemoteVlaConfig;
+    use super::*;
+    use serde_json::json;
+
+    fn reply_with_hidden(hidden: Value) -> Result<PolicyOutput, EvalError> {
+        let vla = RemoteVla::new(RemoteVlaConfig::default()).unwrap();
+        let actions: Vec<Value> = (0..8).map(|_| encode_f64(&[0.0; 7], &[7])).collect();
+        vla.parse_reply(&json!({"actions": actions, "hidden_states": hidden}).to_string())
+    }
+
+    /// Regression: `[tokens, 0]` with tokens near 2^64 passed the byte-count check (0 elements) and then
+    /// overflowed `side * side`.
+    #[test]
+    fn empty_hidden_states_with_huge_token_counts_are_errors() {
+        for shape in [
+            json!([u64::MAX, 0]),
+            json!([1u64 << 40, 0]),
+            json!([0, 0, 0]),
+        ] {
+            let h = json!({"__numpy__": "", "dtype": "<f4", "shape": shape});
+            assert!(reply_with_hidden(h).is_err());
+        }
+    }
+
+    #[test]
+    fn non_json_names_the_literal_or_the_parser_error() {
+        let vla = RemoteVla::new(RemoteVlaConfig::default()).unwrap();
+        let msg = |t: &str| vla.parse_reply(t).unwrap_err().to_string();
+        assert!(msg("[[1.0, NaN]]").contains("non-finite number `NaN` at line 1 column 8"));
+        assert!(msg("[\n [-Infinity]]").contains("`-Infinity` at line 2"));
+        assert!(msg("[1.0, Nope]").contains("not JSON (expected value"));
+        assert!(msg("").contains("not JSON (EOF"));
     }
 }
