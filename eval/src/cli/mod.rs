@@ -42,6 +42,8 @@ pub enum Command {
     Eval(eval_cmd::EvalArgs),
     /// The README's main job: a small baseline-vs-ProbeAct comparison on the shipped weights, with tables.
     Demo(demo::DemoArgs),
+    /// Markdown/CSV tables and plots from results files (Tables 1, 3, 4, detections, attribution).
+    Report(report::ReportArgs),
     /// Joins sharded results files, rejecting duplicates and listing missing episodes.
     Merge(merge::MergeArgs),
     /// Writes a deterministic benchmark manifest (JSON).
@@ -120,6 +122,7 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::Eval(args) => eval_cmd::run(&args).map(|_| ()),
         Command::Config(args) => config_cmd(&args),
         Command::Demo(args) => demo::run(&args).map(|md| print!("{md}")),
+        Command::Report(args) => report::run(&args).map(|_| ()),
         Command::Merge(args) => merge::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
     }
