@@ -12,6 +12,8 @@
 //! training frames)` components (the paper's 1024 needs ≥ 1024 training frames and features), and `K` is
 //! raised to the most objects any frame holds.
 
+mod table;
+
 use super::probe_data::{parse_pooling, SHARD_EXT};
 use crate::error::EvalError;
 use clap::Args;
@@ -21,7 +23,6 @@ use probeact_probe::{
 };
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 /// Options of `train-probe`.
@@ -99,6 +100,19 @@ pub struct ChannelResult {
     pub file: PathBuf,
 }
 
+/// One channel of a run: trained, or the reason it could not be (a constant channel, a failed fit).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepRow {
+    /// Policy layer.
+    pub layer: Option<u32>,
+    /// Pooling.
+    pub pooling: Pooling,
+    /// Feature length.
+    pub dim: usize,
+    /// The trained channel, or why there is none.
+    pub result: Result<ChannelResult, String>,
+}
+
 /// Every shard of `data` (a folder, sorted by name) or `data` itself.
 pub fn dataset_files(data: &Path) -> Result<Vec<PathBuf>, EvalError> {
     if data.is_file() {
@@ -126,15 +140,40 @@ pub fn dataset_files(data: &Path) -> Result<Vec<PathBuf>, EvalError> {
     Ok(files)
 }
 
-/// Frames per episode and the most objects in one frame (one pass, no features decoded).
-fn census(ds: &Dataset) -> Result<(BTreeMap<u64, usize>, usize), EvalError> {
+/// What one pass over the dataset tells before training.
+struct Census {
+    frames_per_episode: BTreeMap<u64, usize>,
+    most_objects: usize,
+    /// Per channel: whether any frame's features differ from the first frame's.
+    varies: Vec<bool>,
+}
+
+/// One pass decoding every channel: frames per episode, the most objects in a frame, and which channels
+/// are constant (layer 0's last token is a learned query embedding, the same in every frame: no PCA or
+/// probe can be fitted to it, and it carries no information about the scene).
+fn census(ds: &Dataset) -> Result<Census, EvalError> {
+    let n = ds.header().channels.len();
+    let all: Vec<usize> = (0..n).collect();
     let (mut per, mut most) = (BTreeMap::new(), 0usize);
-    ds.for_each_frame(&[], &mut |f| {
+    let (mut first, mut varies): (Option<Vec<Vec<f32>>>, Vec<bool>) = (None, vec![false; n]);
+    ds.for_each_frame(&all, &mut |f| {
         *per.entry(f.episode).or_insert(0) += 1;
         most = most.max(f.positions.len());
+        match &first {
+            None => first = Some(f.features.to_vec()),
+            Some(first) => {
+                for (c, v) in varies.iter_mut().enumerate() {
+                    *v = *v || f.features[c] != first[c];
+                }
+            }
+        }
         Ok(())
     })?;
-    Ok((per, most))
+    Ok(Census {
+        frames_per_episode: per,
+        most_objects: most,
+        varies,
+    })
 }
 
 /// Fewest training frames any episode split can leave: the probe crate holds out `round(fraction · E)`
@@ -168,8 +207,7 @@ fn parse_hidden(s: &str) -> Result<Vec<usize>, EvalError> {
 
 /// File name of a channel's probe in a sweep: `probe_L<l>_<pooling>.safetensors`.
 pub fn probe_file_name(layer: Option<u32>, pooling: Pooling) -> String {
-    let l = layer.map_or("-".to_string(), |l| l.to_string());
-    format!("probe_L{l}_{pooling}.safetensors")
+    format!("probe_L{}_{pooling}.safetensors", layer_name(layer))
 }
 
 /// Trains one channel (`index` into the dataset's channels) and writes its probe to `out`.
@@ -245,97 +283,15 @@ fn train_channel(
     })
 }
 
-/// Table 5 as CSV: one row per channel.
-pub fn table_csv(rows: &[ChannelResult]) -> String {
-    let mut s = String::from(
-        "layer,pooling,dim,pca,r_squared,mean_error_cm,median_error_cm,precision,recall,train_frames,val_frames,val_objects,epochs,train_seconds,file\n",
-    );
-    for r in rows {
-        let l = r.layer.map_or(String::new(), |l| l.to_string());
-        let _ = writeln!(
-            s,
-            "{l},{},{},{},{:.6},{:.3},{:.3},{:.4},{:.4},{},{},{},{},{:.2},{}",
-            r.pooling,
-            r.dim,
-            r.pca,
-            r.val.r_squared,
-            r.val.mean_error_cm,
-            r.val.median_error_cm,
-            r.val.precision,
-            r.val.recall,
-            r.report.train_frames,
-            r.report.val_frames,
-            r.val.objects,
-            r.report.history.len(),
-            r.report.pca_seconds + r.report.train_seconds,
-            r.file
-                .file_name()
-                .map(|f| f.to_string_lossy().into_owned())
-                .unwrap_or_default(),
-        );
-    }
-    s
-}
-
-/// Table 5 as Markdown: layers × poolings, held-out R², the best cell in bold.
-pub fn table_markdown(rows: &[ChannelResult]) -> String {
-    let mut poolings: Vec<Pooling> = Vec::new();
-    let mut layers: Vec<Option<u32>> = Vec::new();
-    for r in rows {
-        if !poolings.contains(&r.pooling) {
-            poolings.push(r.pooling);
-        }
-        if !layers.contains(&r.layer) {
-            layers.push(r.layer);
-        }
-    }
-    layers.sort();
-    let best = rows
-        .iter()
-        .map(|r| r.val.r_squared)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut s = String::from("| layer |");
-    for p in &poolings {
-        let _ = write!(s, " {p} |");
-    }
-    s += "\n|---|";
-    s += &"---|".repeat(poolings.len());
-    s += "\n";
-    for l in &layers {
-        let _ = write!(s, "| {} |", l.map_or("-".into(), |l| l.to_string()));
-        for p in &poolings {
-            match rows.iter().find(|r| r.layer == *l && r.pooling == *p) {
-                Some(r) if r.val.r_squared == best => {
-                    let _ = write!(s, " **{:.3}** |", r.val.r_squared);
-                }
-                Some(r) => {
-                    let _ = write!(s, " {:.3} |", r.val.r_squared);
-                }
-                None => s += " |",
-            }
-        }
-        s += "\n";
-    }
-    if let Some(r) = rows.first() {
-        let _ = writeln!(
-            s,
-            "\nHeld-out R² (Eq. 3) on {} frames of held-out episodes ({} training frames); {} epochs.",
-            r.report.val_frames,
-            r.report.train_frames,
-            r.report.history.len()
-        );
-    }
-    s
-}
-
-/// Runs `train-probe`; returns one result per trained channel.
-pub fn run(args: &TrainProbeArgs) -> Result<Vec<ChannelResult>, EvalError> {
+/// Runs `train-probe`: one row per channel asked for. With `--sweep` a channel that cannot be trained (constant
+/// features, a failed fit) is a row saying why and the sweep goes on; a single channel's failure is an `Err`.
+pub fn run(args: &TrainProbeArgs) -> Result<Vec<SweepRow>, EvalError> {
     if let Some(t) = args.threads {
         tch::set_num_threads(t);
     }
     let ds = Dataset::open(&dataset_files(&args.data)?)?;
-    let (per, most) = census(&ds)?;
-    let sizes: Vec<usize> = per.values().copied().collect();
+    let census = census(&ds)?;
+    let sizes: Vec<usize> = census.frames_per_episode.values().copied().collect();
     if sizes.len() < 2 {
         return Err(EvalError::Config {
             field: "--data".into(),
@@ -343,91 +299,117 @@ pub fn run(args: &TrainProbeArgs) -> Result<Vec<ChannelResult>, EvalError> {
         });
     }
     let min_train = min_train_frames(&sizes, args.val_fraction);
-    let slots = args.slots.max(most);
+    let slots = args.slots.max(census.most_objects);
     if slots > args.slots {
         eprintln!(
-            "K raised from {} to {slots}: a frame holds {most} objects",
-            args.slots
+            "K raised from {} to {slots}: a frame holds {} objects",
+            args.slots, census.most_objects
         );
     }
     let channels = &ds.header().channels;
-    let picked: Vec<(usize, PathBuf)> = if args.sweep {
-        let dir = args.out_dir.clone().unwrap_or_default();
-        std::fs::create_dir_all(&dir).map_err(|source| EvalError::Io {
-            path: dir.clone(),
-            source,
-        })?;
-        (0..channels.len())
-            .map(|i| {
-                (
-                    i,
-                    dir.join(probe_file_name(channels[i].layer, channels[i].pooling)),
-                )
-            })
-            .collect()
-    } else {
-        let pooling = parse_pooling(args.pooling.as_deref().unwrap_or_default())?;
-        let i = ds
-            .header()
-            .channel_index(args.layer, pooling)
-            .ok_or_else(|| {
-                let have: Vec<String> = channels
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "L{} {}",
-                            c.layer.map_or("-".into(), |l| l.to_string()),
-                            c.pooling
-                        )
-                    })
-                    .collect();
-                EvalError::Config {
-                    field: "--layer/--pooling".into(),
-                    reason: format!(
-                        "the dataset has no channel L{} {pooling}; it has {}",
-                        args.layer.map_or("-".into(), |l| l.to_string()),
-                        have.join(", ")
-                    ),
-                }
+    let picked: Vec<(usize, PathBuf)> = match (&args.out_dir, args.sweep) {
+        (Some(dir), true) => {
+            std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
+                path: dir.clone(),
+                source,
             })?;
-        vec![(i, args.out.clone().unwrap_or_default())]
+            (0..channels.len())
+                .map(|i| {
+                    (
+                        i,
+                        dir.join(probe_file_name(channels[i].layer, channels[i].pooling)),
+                    )
+                })
+                .collect()
+        }
+        _ => vec![(
+            pick_channel(args, &ds)?,
+            args.out.clone().unwrap_or_default(),
+        )],
     };
     let mut rows = Vec::new();
     for (n, (i, out)) in picked.iter().enumerate() {
         let c = channels[*i];
+        let name = format!("layer {} {}", layer_name(c.layer), c.pooling);
         if !args.quiet {
-            eprintln!(
-                "[{}/{}] layer {:?} {} ({} features)",
-                n + 1,
-                picked.len(),
-                c.layer,
-                c.pooling,
-                c.dim
-            );
+            eprintln!("[{}/{}] {name} ({} features)", n + 1, picked.len(), c.dim);
         }
-        let r = train_channel(args, &ds, *i, (min_train, slots), out)?;
-        println!(
-            "layer {:?} {}: held-out R² {:.4}, median error {:.2} cm ({} val frames) → {}",
-            r.layer,
-            r.pooling,
-            r.val.r_squared,
-            r.val.median_error_cm,
-            r.report.val_frames,
-            r.file.display()
-        );
-        rows.push(r);
+        let result = if census.varies[*i] {
+            train_channel(args, &ds, *i, (min_train, slots), out)
+        } else {
+            Err(EvalError::Config {
+                field: name.clone(),
+                reason: CONSTANT.into(),
+            })
+        };
+        let result = match result {
+            Ok(r) => {
+                println!(
+                    "{name}: held-out R² {:.4}, median error {:.2} cm ({} val frames) → {}",
+                    r.val.r_squared,
+                    r.val.median_error_cm,
+                    r.report.val_frames,
+                    r.file.display()
+                );
+                Ok(r)
+            }
+            Err(e) if args.sweep => {
+                // libtorch messages carry a C++ backtrace after the first line.
+                let why = e.to_string().lines().next().unwrap_or_default().to_string();
+                println!("{name}: not trained: {why}");
+                Err(why)
+            }
+            Err(e) => return Err(e),
+        };
+        rows.push(SweepRow {
+            layer: c.layer,
+            pooling: c.pooling,
+            dim: c.dim,
+            result,
+        });
     }
     if let (true, Some(dir)) = (args.sweep, &args.out_dir) {
         for (name, text) in [
-            ("table5.csv", table_csv(&rows)),
-            ("table5.md", table_markdown(&rows)),
+            ("table5.csv", table::csv(&rows)),
+            ("table5.md", table::markdown(&rows)),
         ] {
             let p = dir.join(name);
             std::fs::write(&p, text).map_err(|source| EvalError::Io { path: p, source })?;
         }
-        print!("{}", table_markdown(&rows));
+        print!("{}", table::markdown(&rows));
     }
     Ok(rows)
+}
+
+/// Why a constant channel is not trained.
+pub const CONSTANT: &str = "features are the same in every frame (no information about the scene)";
+
+/// `8`, or `-` for a policy without numbered layers.
+pub fn layer_name(layer: Option<u32>) -> String {
+    layer.map_or("-".into(), |l| l.to_string())
+}
+
+/// The channel index of `--layer`/`--pooling`, or an error listing the dataset's channels.
+fn pick_channel(args: &TrainProbeArgs, ds: &Dataset) -> Result<usize, EvalError> {
+    let pooling = parse_pooling(args.pooling.as_deref().unwrap_or_default())?;
+    ds.header()
+        .channel_index(args.layer, pooling)
+        .ok_or_else(|| {
+            let have: Vec<String> = ds
+                .header()
+                .channels
+                .iter()
+                .map(|c| format!("L{} {}", layer_name(c.layer), c.pooling))
+                .collect();
+            EvalError::Config {
+                field: "--layer/--pooling".into(),
+                reason: format!(
+                    "the dataset has no channel L{} {pooling}; it has {}",
+                    layer_name(args.layer),
+                    have.join(", ")
+                ),
+            }
+        })
 }
 
 #[cfg(test)]
