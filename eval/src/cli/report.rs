@@ -183,7 +183,10 @@ mod tests {
         assert!(e.contains("line 6") && e.contains("torn"), "{e}");
         let missing = dir.join("missing.jsonl");
         assert!(
-            matches!(merge(&[missing.clone()]), Err(EvalError::Io { .. })) && !missing.exists()
+            matches!(
+                merge(std::slice::from_ref(&missing)),
+                Err(EvalError::Io { .. })
+            ) && !missing.exists()
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -44,6 +44,7 @@ fn glyph(c: char) -> [u8; 7] {
         '_' => [0, 0, 0, 0, 0, 0, 0x1F],
         '-' => [0, 0, 0, 0x1F, 0, 0, 0],
         '.' => [0, 0, 0, 0, 0, 0x0C, 0x0C],
+        ',' => [0, 0, 0, 0, 0x0C, 0x04, 0x08],
         '%' => [0x18, 0x19, 0x02, 0x04, 0x08, 0x13, 0x03],
         '(' => [0x02, 0x04, 0x08, 0x08, 0x08, 0x04, 0x02],
         ')' => [0x08, 0x04, 0x02, 0x02, 0x02, 0x04, 0x08],
@@ -90,5 +91,9 @@ mod tests {
         // Lower case is upper case; unknown characters are '?', never nothing.
         assert_eq!(pixels("a", 1).count(), pixels("A", 1).count());
         assert!(pixels("§", 1).count() > 0);
+        assert_ne!(
+            pixels(",", 1).collect::<Vec<_>>(),
+            pixels("?", 1).collect::<Vec<_>>()
+        );
     }
 }

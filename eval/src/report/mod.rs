@@ -23,6 +23,8 @@ pub mod success;
 pub mod table;
 
 #[cfg(test)]
+mod prop_tests;
+#[cfg(test)]
 mod tests;
 
 use std::collections::BTreeSet;

@@ -13,7 +13,7 @@ use crate::benchmark::record::{FirstClose, GraspAttempt, InterventionStats};
 use crate::benchmark::PerceptionSource;
 
 /// A synthetic record: a failure with no close, 300 steps, everything else empty.
-fn synthetic(id: usize, arm: Arm, category: &str, success: bool) -> EpisodeRecord {
+pub(super) fn synthetic(id: usize, arm: Arm, category: &str, success: bool) -> EpisodeRecord {
     EpisodeRecord {
         id,
         arm,
