@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use super::pairing::{Pair, Paired};
 use super::stats::{mcnemar_exact, mean, wilson};
 use super::table::{opt, pct, Table};
+use crate::benchmark::EpisodeRecord;
 
 /// Paired success counts of one category (or the total).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -149,13 +150,22 @@ pub fn table4(paired: &Paired<'_>) -> Table {
     t
 }
 
-/// The episodes ProbeAct broke (baseline success, ProbeAct failure).
+/// The episodes ProbeAct broke (baseline success, ProbeAct failure), each with the link of the chain its
+/// failure is attributed to (`link`, see [`super::attribution`]).
 #[must_use]
-pub fn broken_table(paired: &Paired<'_>) -> Table {
+pub fn broken_table(paired: &Paired<'_>, link: impl Fn(&EpisodeRecord) -> &'static str) -> Table {
     let mut t = Table::new(
         "broken",
         "Episodes ProbeAct broke (baseline success, ProbeAct failure)",
-        &["id", "suite", "task", "category", "level", "seed"],
+        &[
+            "id",
+            "suite",
+            "task",
+            "category",
+            "level",
+            "seed",
+            "attributed to",
+        ],
     );
     for p in paired.pairs.iter().filter(|p| p.broken()) {
         let r = p.probeact;
@@ -166,6 +176,7 @@ pub fn broken_table(paired: &Paired<'_>) -> Table {
             r.category.clone(),
             r.level.to_string(),
             r.seed.to_string(),
+            link(r).into(),
         ]);
     }
     t

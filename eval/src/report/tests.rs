@@ -374,5 +374,13 @@ fn synthetic_report_writes_every_file_with_the_same_numbers() {
     // Broken: ids 1 and 26.
     let broken = std::fs::read_to_string(out.join("broken.csv")).unwrap();
     assert_eq!(broken.lines().count(), 3);
+    assert!(
+        broken.contains("1,libero_spatial,task1,camera,1,1001,never closed\n"),
+        "{broken}"
+    );
+    assert!(
+        broken.contains("26,libero_spatial,task2,nominal,1,1026,policy (not addressed)\n"),
+        "{broken}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
