@@ -42,6 +42,16 @@ pub struct DemoArgs {
     /// Use the simulator oracle instead of the probe.
     #[arg(long)]
     pub oracle: bool,
+    /// The policy: `bc` (the shipped weights) or `expert` (the scripted expert with every grasp point shifted
+    /// by `--grasp-offset`, a deliberate phantom grasp; no hidden states, so the oracle perceives).
+    #[arg(long, value_enum, default_value = "bc")]
+    pub policy: PolicyKind,
+    /// Expert only: the grasp-point shift, metres (`dx,dy,dz`).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_value = "0.06,0,0")]
+    pub grasp_offset: Vec<f64>,
+    /// Policy actions per episode (default: the suite's limit).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
 }
 
 /// The demo's episodes: the first `per_category` of camera, robot-init and nominal on libero_spatial, each
@@ -82,11 +92,12 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
             p.display()
         ),
     };
-    if !args.weights.exists() {
+    let expert = args.policy == PolicyKind::Expert;
+    if !expert && !args.weights.exists() {
         return Err(missing(&args.weights, "weights"));
     }
-    let oracle = args.oracle || !args.probe.exists();
-    if oracle && !args.oracle {
+    let oracle = args.oracle || expert || !args.probe.exists();
+    if oracle && !args.oracle && !expert {
         eprintln!(
             "NOTE: no probe at {}; the chain's perception is the simulator oracle for this run",
             args.probe.display()
@@ -100,7 +111,14 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     let m = demo_manifest(&DataPaths::from_env(), args.per_category)?;
     m.write_json(&manifest_path)?;
     println!(
-        "demo: {} libero_spatial episodes × {{baseline, probeact}} on {} workers -> {}",
+        "demo ({}): {} libero_spatial episodes × {{baseline, probeact}} on {} workers -> {}",
+        if expert {
+            "scripted expert with a phantom-grasp fault, oracle perception"
+        } else if oracle {
+            "BcPolicy, oracle perception"
+        } else {
+            "BcPolicy, probe on its hidden states"
+        },
         m.episodes.len(),
         args.jobs,
         args.out.display()
@@ -108,8 +126,8 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     let results = args.out.join("results.jsonl");
     eval_cmd::run(&EvalArgs {
         manifest: manifest_path,
-        policy: PolicyKind::Bc,
-        weights: Some(args.weights.clone()),
+        policy: args.policy,
+        weights: (!expert).then(|| args.weights.clone()),
         probe: (!oracle).then(|| args.probe.clone()),
         oracle,
         probe_layer: args.probe_layer,
@@ -120,9 +138,9 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         shard: None,
         shard_count: None,
         limit: None,
-        max_steps: None,
+        max_steps: args.max_steps,
         actions_per_query: 1,
-        expert_grasp_offset: None,
+        expert_grasp_offset: expert.then(|| args.grasp_offset.clone()),
         fast_render: false,
         quiet: false,
     })?;
