@@ -216,3 +216,31 @@ fn region_shift_displacement_per_level() {
         );
     }
 }
+
+#[test]
+#[ignore = "every shipped object asset once: ~3 min"]
+fn every_shipped_object_can_be_a_distractor() {
+    let paths = DataPaths::from_env();
+    let objects = probeact_sim_libero::perturb::layout::shipped_objects(&paths).unwrap();
+    let mut failed = Vec::new();
+    for (k, obj) in objects.iter().enumerate() {
+        let p = Perturbation::Layout(LayoutPerturb::Distractor {
+            object: obj.clone(),
+            seed: k as u64,
+        });
+        let r = Env::with_perturbation(&paths, TASK.0, TASK.1, EnvConfig::default(), &p)
+            .and_then(|mut e| e.reset(0, 0).map(|_| e));
+        match r {
+            Ok(mut e) => {
+                check_distractor(&mut e, 0);
+            }
+            Err(err) => failed.push(format!("{obj}: {err}")),
+        }
+    }
+    assert!(
+        failed.is_empty(),
+        "{} of {}: {failed:#?}",
+        failed.len(),
+        objects.len()
+    );
+}
