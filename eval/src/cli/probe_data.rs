@@ -6,7 +6,7 @@
 //! - **Protocol**: the benchmark's ([`crate::benchmark::RunConfig`] defaults): 10 settling no-ops, then the
 //!   policy is queried every step and the first action of its chunk executed (`actions_per_query = 1`), so
 //!   every executed action has the hidden state of its own forward pass. A frame pairs that hidden state
-//!   with the positions in the observation the policy saw ([`Interests::positions`]: pick objects, then place
+//!   with the positions in the observation the policy saw ([`Interests::positions`](crate::benchmark::truth::Interests::positions): pick objects, then place
 //!   targets, names stored).
 //! - **Split** (`shared/EXPERIMENT.md`, split `probe-train`): episode seeds come from their own base
 //!   ([`DEFAULT_SEED`], not the benchmark manifest's 20261213 nor bc-eval's 7) and are *checked* against
@@ -16,6 +16,13 @@
 //! - **Output**: `DIR/shard-NNN.pafr`, one [`DatasetWriter`] file per worker (episode ids are global, so the
 //!   shards form one [`probeact_probe::Dataset`]), and `DIR/meta.json` (command, seeds, split, inits, weights
 //!   sha256, every episode with its shard).
+//!
+//! Measured (Intel Xeon, 2 shared cores under load average 3.5–7 from other jobs, 2026-12-13, release
+//! build): the default BcPolicy architecture (128², dim 192, 6 layers), all 7 layers × 4 poolings = 28
+//! channels in f16, robosuite rendering, 2 workers, libero_spatial tasks 0 and 1, 20 steps each: 40 frames
+//! in 36.2 s wall (1.1 frames/s, environment construction and the 10 settling steps included), 51.3 KB per
+//! frame (2.6 GB per 50,000 frames; the paper-default channel alone, 16 × 192 f16, is 6 KB). Perturbed
+//! episodes rebuild their scene each time (~10 s each in a debug build here).
 
 mod plan;
 mod rollout;

@@ -11,6 +11,16 @@
 //! Sizes the data cannot support are reduced, and said so: the PCA keeps at most `min(--pca, feature dim,
 //! training frames)` components (the paper's 1024 needs ≥ 1024 training frames and features), and `K` is
 //! raised to the most objects any frame holds.
+//!
+//! A sweep does not stop at a channel it cannot fit: features identical in every frame (layer 0's last token
+//! and, within one task, its language mean) are reported untrained without a fit, and a failed fit (the
+//! probe crate's PCA errors in `linalg.eigh` on data of lower rank than its component count, e.g. layer 0's
+//! language mean over two instructions) is a row with the first line of the error.
+//!
+//! Measured (same machine and date as `collect-probe-data`'s figures): a sweep over those 28 channels of
+//! 40 frames, paper MLP widths, 20 epochs, one libtorch thread: 66 s (2.5 s per channel, PCA and data
+//! passes included); each probe file is ~10.6 MB (the `[2048, 1024, 512, 256]` MLP in f32). The R² of such
+//! toy data (one held-out episode of another task) is negative and means nothing beyond "it runs".
 
 mod table;
 
@@ -43,7 +53,7 @@ pub struct TrainProbeArgs {
     /// Train every channel of the dataset and write Table 5.
     #[arg(long, requires = "out_dir", conflicts_with_all = ["layer", "pooling"])]
     pub sweep: bool,
-    /// Folder for the sweep's table5.csv, table5.md and probe_L<l>_<pooling>.safetensors.
+    /// Folder for the sweep's `table5.csv`, `table5.md` and `probe_L<l>_<pooling>.safetensors`.
     #[arg(long)]
     pub out_dir: Option<PathBuf>,
     /// cpu, cuda, cuda:N or auto.
