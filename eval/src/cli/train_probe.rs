@@ -377,15 +377,18 @@ pub fn run(args: &TrainProbeArgs) -> Result<Vec<SweepRow>, EvalError> {
             dim: c.dim,
             result,
         });
-    }
-    if let (true, Some(dir)) = (args.sweep, &args.out_dir) {
-        for (name, text) in [
-            ("table5.csv", table::csv(&rows)),
-            ("table5.md", table::markdown(&rows)),
-        ] {
-            let p = dir.join(name);
-            std::fs::write(&p, text).map_err(|source| EvalError::Io { path: p, source })?;
+        // Rewritten after every channel, so a sweep stopped by a time limit leaves the rows it finished.
+        if let (true, Some(dir)) = (args.sweep, &args.out_dir) {
+            for (name, text) in [
+                ("table5.csv", table::csv(&rows)),
+                ("table5.md", table::markdown(&rows)),
+            ] {
+                let p = dir.join(name);
+                std::fs::write(&p, text).map_err(|source| EvalError::Io { path: p, source })?;
+            }
         }
+    }
+    if args.sweep {
         print!("{}", table::markdown(&rows));
     }
     Ok(rows)
