@@ -49,7 +49,8 @@ pub struct DemoArgs {
     /// Expert only: the grasp-point shift, metres (`dx,dy,dz`).
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_value = "0.06,0,0")]
     pub grasp_offset: Vec<f64>,
-    /// Policy actions per episode (default: the suite's limit).
+    /// Policy actions per episode (default: the suite's limit for `bc`; 450 for `expert`, whose faulty grasps
+    /// need retries that the 220-step spatial limit does not leave room for).
     #[arg(long)]
     pub max_steps: Option<usize>,
 }
@@ -138,7 +139,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         shard: None,
         shard_count: None,
         limit: None,
-        max_steps: args.max_steps,
+        max_steps: args.max_steps.or(expert.then_some(450)),
         actions_per_query: 1,
         expert_grasp_offset: expert.then(|| args.grasp_offset.clone()),
         fast_render: false,
