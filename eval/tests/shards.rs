@@ -21,7 +21,15 @@ fn dir(name: &str) -> PathBuf {
 fn manifest(d: &Path) -> PathBuf {
     let m = d.join("m.json");
     let ok = Command::new(BIN)
-        .args(["manifest", "--suites", "libero_spatial", "--categories", "robot_init", "--per-category", "1"])
+        .args([
+            "manifest",
+            "--suites",
+            "libero_spatial",
+            "--categories",
+            "robot_init",
+            "--per-category",
+            "1",
+        ])
         .arg("--out")
         .arg(&m)
         .status()
@@ -32,13 +40,23 @@ fn manifest(d: &Path) -> PathBuf {
 
 fn eval(m: &Path, out: &Path, extra: &[&str]) -> Command {
     let mut c = Command::new(BIN);
-    c.args(["eval", "--policy", "expert", "--oracle", "--max-steps", "30", "--limit", "3", "--quiet"])
-        .args(["--expert-grasp-offset", "0.06,0,0"])
-        .arg("--manifest")
-        .arg(m)
-        .arg("--out")
-        .arg(out)
-        .args(extra);
+    c.args([
+        "eval",
+        "--policy",
+        "expert",
+        "--oracle",
+        "--max-steps",
+        "30",
+        "--limit",
+        "3",
+        "--quiet",
+    ])
+    .args(["--expert-grasp-offset", "0.06,0,0"])
+    .arg("--manifest")
+    .arg(m)
+    .arg("--out")
+    .arg(out)
+    .args(extra);
     c
 }
 
@@ -65,18 +83,25 @@ fn shards_merged_equal_the_unsharded_run_and_worker_count_does_not_matter() {
     let d = dir("merge");
     let m = manifest(&d);
     let whole = d.join("whole.jsonl");
-    assert!(eval(&m, &whole, &["--jobs", "1"]).status().unwrap().success());
+    assert!(eval(&m, &whole, &["--jobs", "1"])
+        .status()
+        .unwrap()
+        .success());
     // Two shards as separate processes, one with two workers; the --limit applies per shard, so give each
     // the whole manifest's first 3 through the shard's own slice: use shard over a 3-episode limit instead.
     let s0 = d.join("s0.jsonl");
     let s1 = d.join("s1.jsonl");
-    let mut a = eval(&m, &s0, &["--shard", "0/2", "--jobs", "2"]).spawn().unwrap();
+    let mut a = eval(&m, &s0, &["--shard", "0/2", "--jobs", "2"])
+        .spawn()
+        .unwrap();
     let mut b = Command::new(BIN);
-    b.env("SLURM_ARRAY_TASK_ID", "1").env("SLURM_ARRAY_TASK_COUNT", "2");
+    b.env("SLURM_ARRAY_TASK_ID", "1")
+        .env("SLURM_ARRAY_TASK_COUNT", "2");
     let b = eval(&m, &s1, &["--jobs", "1"]);
     let mut b = {
         let mut b = b;
-        b.env("SLURM_ARRAY_TASK_ID", "1").env("SLURM_ARRAY_TASK_COUNT", "2");
+        b.env("SLURM_ARRAY_TASK_ID", "1")
+            .env("SLURM_ARRAY_TASK_COUNT", "2");
         b.spawn().unwrap()
     };
     assert!(a.wait().unwrap().success() && b.wait().unwrap().success());
@@ -93,7 +118,10 @@ fn shards_merged_equal_the_unsharded_run_and_worker_count_does_not_matter() {
     assert!(st.success());
     let (w, g) = (read(&whole), read(&merged));
     // The unsharded run took the first 3 episodes; each shard took its first 3 of its own slice.
-    let g: Vec<EpisodeRecord> = g.into_iter().filter(|r| w.iter().any(|x| x.key() == r.key())).collect();
+    let g: Vec<EpisodeRecord> = g
+        .into_iter()
+        .filter(|r| w.iter().any(|x| x.key() == r.key()))
+        .collect();
     assert_eq!(w.len(), 6);
     assert_eq!(w, g, "episode for episode");
     // Merging a file twice is a duplicate, named.
@@ -107,7 +135,10 @@ fn shards_merged_equal_the_unsharded_run_and_worker_count_does_not_matter() {
         .output()
         .unwrap();
     assert!(!out.status.success());
-    assert!(String::from_utf8_lossy(&out.stderr).contains("duplicate"), "{out:?}");
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("duplicate"),
+        "{out:?}"
+    );
 }
 
 #[test]
@@ -130,9 +161,16 @@ fn a_sigkilled_eval_resumes_without_loss_or_duplicates() {
     let _ = child.kill(); // SIGKILL on Unix
     let _ = child.wait();
     let before = std::fs::read_to_string(&out).unwrap().lines().count();
-    assert!(before < 6, "killed too late to test anything ({before} records)");
+    assert!(
+        before < 6,
+        "killed too late to test anything ({before} records)"
+    );
     assert!(eval(&m, &out, &[]).status().unwrap().success());
     let text = std::fs::read_to_string(&out).unwrap();
     assert!(text.ends_with('\n'), "no torn last line");
-    assert_eq!(read(&out), read(&reference), "same records as an uninterrupted run, none twice");
+    assert_eq!(
+        read(&out),
+        read(&reference),
+        "same records as an uninterrupted run, none twice"
+    );
 }

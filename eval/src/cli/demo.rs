@@ -14,9 +14,15 @@ use super::report::{self, ReportArgs};
 use crate::error::EvalError;
 
 /// The shipped policy weights (f16, see `eval/weights/bc_spatial.manifest.json`).
-pub const SHIPPED_WEIGHTS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/weights/bc_spatial.safetensors");
+pub const SHIPPED_WEIGHTS: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/weights/bc_spatial.safetensors"
+);
 /// The shipped probe for those weights.
-pub const SHIPPED_PROBE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/weights/probe_spatial.safetensors");
+pub const SHIPPED_PROBE: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/weights/probe_spatial.safetensors"
+);
 
 /// Options of `demo`.
 #[derive(Debug, Clone, Args)]
@@ -47,7 +53,12 @@ pub struct DemoArgs {
     #[arg(long, value_enum, default_value = "bc")]
     pub policy: PolicyKind,
     /// Expert only: the grasp-point shift, metres (`dx,dy,dz`).
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_value = "0.06,0,0")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        default_value = "0.06,0,0"
+    )]
     pub grasp_offset: Vec<f64>,
     /// Policy actions per episode (default: the suite's limit for `bc`; 450 for `expert`, whose faulty grasps
     /// need retries that the 220-step spatial limit does not leave room for).
@@ -86,12 +97,14 @@ pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest,
 
 /// Runs the demo and returns the report's Markdown.
 pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
-    let missing = |p: &Path, what: &str| EvalError::Config {
+    let missing = |p: &Path, what: &str| {
+        EvalError::Config {
         field: what.into(),
         reason: format!(
             "{} does not exist (a clean checkout ships it under eval/weights/; pass another with --{what})",
             p.display()
         ),
+    }
     };
     let expert = args.policy == PolicyKind::Expert;
     if !expert && !args.weights.exists() {

@@ -50,7 +50,10 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
     if let Some(r) = all.iter().find(|r| !ids.contains(&r.id)) {
         return Err(EvalError::Format {
             path: args.manifest.clone(),
-            reason: format!("a result has episode id {} which this manifest does not list", r.id),
+            reason: format!(
+                "a result has episode id {} which this manifest does not list",
+                r.id
+            ),
         });
     }
     let have: BTreeSet<(usize, Arm)> = all.iter().map(EpisodeRecord::key).collect();
