@@ -66,8 +66,8 @@ pub struct DemoArgs {
     pub max_steps: Option<usize>,
 }
 
-/// The demo's episodes: the first `per_category` of camera, robot-init and nominal on libero_spatial, each
-/// from a different task (seeds from the manifest's own stream, split "demo").
+/// The demo's episodes: `per_category` each of nominal, camera and robot-init on libero_spatial, the three
+/// categories on different tasks (seeds from the manifest's own stream, split "demo").
 pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest, EvalError> {
     let mut config = ManifestConfig {
         name: "demo".into(),
@@ -82,14 +82,24 @@ pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest,
     let inputs = ManifestInputs::from_data(paths, &config.suites)?;
     let mut m = Manifest::build(&config, &inputs)?;
     let mut kept = Vec::new();
-    for c in [Category::None, Category::Camera, Category::RobotInit] {
+    // Category k takes tasks k, k + 3, k + 6, ...: the three categories see different tasks.
+    for (k, c) in [Category::None, Category::Camera, Category::RobotInit]
+        .into_iter()
+        .enumerate()
+    {
         kept.extend(
             m.episodes
                 .iter()
                 .filter(|e| e.category == c)
-                .take(per_category)
-                .cloned(),
+                .enumerate()
+                .filter(|(i, _)| i % 3 == k)
+                .map(|(_, e)| e.clone())
+                .take(per_category),
         );
+    }
+    // A manifest's ids are positions (read_json checks it); the seeds keep their manifest values.
+    for (i, e) in kept.iter_mut().enumerate() {
+        e.id = i;
     }
     m.episodes = kept;
     Ok(m)
@@ -164,4 +174,35 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         table5: None,
     })?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Regression: the filtered manifest kept the ids of the full one, and `read_json` refused it ("id 3
+    /// out of order") when `eval` loaded it.
+    #[test]
+    fn the_demo_manifest_reads_back_with_three_categories_on_different_tasks() {
+        let m = demo_manifest(&DataPaths::from_env(), 2).unwrap();
+        assert_eq!(m.episodes.len(), 6);
+        let p = std::env::temp_dir().join(format!(
+            "probeact-demo-manifest-{}.json",
+            std::process::id()
+        ));
+        m.write_json(&p).unwrap();
+        let back = Manifest::read_json(&p).unwrap();
+        let _ = std::fs::remove_file(&p);
+        assert_eq!(back, m);
+        let tasks = |c: Category| -> Vec<String> {
+            m.episodes
+                .iter()
+                .filter(|e| e.category == c)
+                .map(|e| e.task.clone())
+                .collect()
+        };
+        let (a, b) = (tasks(Category::None), tasks(Category::Camera));
+        assert!(a.iter().all(|t| !b.contains(t)), "{a:?} {b:?}");
+    }
 }
