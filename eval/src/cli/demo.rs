@@ -28,7 +28,7 @@ pub const SHIPPED_PROBE: &str = concat!(
 #[derive(Debug, Clone, Args)]
 pub struct DemoArgs {
     /// Episodes per category (camera, robot_init, none).
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 1)]
     pub per_category: usize,
     /// Worker threads.
     #[arg(long, default_value_t = 2)]
@@ -105,7 +105,7 @@ pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest,
     Ok(m)
 }
 
-/// Runs the demo and returns the report's Markdown.
+/// Runs the demo (the report prints its Markdown) and returns that Markdown.
 pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     let missing = |p: &Path, what: &str| {
         EvalError::Config {

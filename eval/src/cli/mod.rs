@@ -121,7 +121,7 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::TrainProbe(args) => train_probe::run(&args).map(|_| ()),
         Command::Eval(args) => eval_cmd::run(&args).map(|_| ()),
         Command::Config(args) => config_cmd(&args),
-        Command::Demo(args) => demo::run(&args).map(|md| print!("{md}")),
+        Command::Demo(args) => demo::run(&args).map(|_| ()),
         Command::Report(args) => report::run(&args).map(|_| ()),
         Command::Merge(args) => merge::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
