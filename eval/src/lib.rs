@@ -12,6 +12,7 @@
 //! | [`episode`] | one episode under OpenVLA-OFT's protocol |
 //! | [`intervention`] | the ProbeAct chain per control step, generic over `Probe`, `Tracker`, `Detector`, `SafetyFilter` |
 //! | [`benchmark`] | the paired benchmark: episodes × arms, workers, resumable JSONL |
+//! | [`report`] | the paper's tables, CSVs and PNG plot from benchmark records |
 //! | [`cli`] | the `probeact` subcommands |
 //! | [`error`] | [`EvalError`] (= [`PolicyError`]) |
 //!
