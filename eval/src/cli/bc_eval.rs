@@ -2,18 +2,16 @@
 //! the policy seeing only the cameras, the proprio state and the instruction. By default on init states `0..25`,
 //! the ones no demonstration was drawn around ([`EVAL_INITS`]).
 
+use super::nominal::{run_nominal, NominalRun};
 use super::Range;
-use crate::episode::{episode_seed, run_episode, EpisodeConfig, EpisodeOutcome};
+use crate::episode::{EpisodeConfig, EpisodeOutcome};
 use crate::error::EvalError;
 use crate::policy::bc::demo_init::EVAL_INITS;
 use crate::policy::bc::BcPolicy;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
-use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset, Suite};
+use probeact_sim_libero::{CameraConfig, Preset, Suite};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::PathBuf;
-use std::sync::{mpsc, Arc, Mutex};
 
 /// Options of `bc-eval`.
 #[derive(Debug, Args)]
@@ -67,21 +65,7 @@ pub fn run(args: &BcEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
     let size = probe.config().image_size as u32;
     drop(probe);
     tch::set_num_threads(1);
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(episodes.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let queue = Arc::new(Mutex::new(episodes.into_iter()));
-    let (tx, rx) = mpsc::channel();
-    let paths = DataPaths::from_env();
-    let cams = CameraConfig {
+    let cameras = CameraConfig {
         size,
         preset: if args.fast_render {
             Preset::Fast
@@ -90,88 +74,29 @@ pub fn run(args: &BcEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
         },
         ..CameraConfig::default()
     };
-    let config = EpisodeConfig {
-        max_steps: args.max_steps,
-        unprivileged: true,
-        ..EpisodeConfig::default()
-    };
-    let mut outcomes = Vec::new();
-    std::thread::scope(|s| -> Result<(), EvalError> {
-        for _ in 0..args.jobs.max(1) {
-            let (queue, tx, paths, cams, config) = (
-                queue.clone(),
-                tx.clone(),
-                paths.clone(),
-                cams.clone(),
-                config.clone(),
-            );
-            s.spawn(move || {
-                let mut policy = match BcPolicy::load(&args.weights, tch::Device::Cpu) {
-                    Ok((p, _)) => p,
-                    Err(e) => {
-                        let _ = tx.send(Err(e));
-                        return;
-                    }
-                };
-                // The table needs no hidden states; skipping their copies saves time.
-                let _ = policy.set_hidden_layers(Vec::new());
-                let mut env: Option<Env> = None;
-                loop {
-                    let next = queue.lock().ok().and_then(|mut q| q.next());
-                    let Some((task, init)) = next else { break };
-                    let r = (|| {
-                        if env.as_ref().is_none_or(|e| e.task.index != task) {
-                            let mut e =
-                                Env::new(&paths, suite, &task.to_string(), EnvConfig::default())?;
-                            e.enable_cameras(cams.clone())?;
-                            env = Some(e);
-                        }
-                        let e = env.as_mut().ok_or(EvalError::Config {
-                            field: "task".into(),
-                            reason: "no environment".into(),
-                        })?;
-                        run_episode(
-                            e,
-                            &mut policy,
-                            init,
-                            episode_seed(args.seed, task, init),
-                            &config,
-                            |_, _| {},
-                        )
-                    })();
-                    if tx.send(r).is_err() {
-                        break;
-                    }
-                }
-            });
-        }
-        drop(tx);
-        let mut file = match &args.out {
-            Some(p) => Some(std::fs::File::create(p).map_err(|source| EvalError::Io {
-                path: p.clone(),
-                source,
-            })?),
-            None => None,
-        };
-        for r in rx {
-            bar.inc(1);
-            let o = r?;
-            if let (Some(f), Some(p)) = (file.as_mut(), &args.out) {
-                writeln!(f, "{}", serde_json::to_string(&o).unwrap_or_default()).map_err(
-                    |source| EvalError::Io {
-                        path: p.clone(),
-                        source,
-                    },
-                )?;
-            }
-            outcomes.push(o);
-            let ok = outcomes.iter().filter(|o| o.success).count();
-            bar.set_message(format!("success {ok}/{}", outcomes.len()));
-        }
-        Ok(())
-    })?;
-    bar.finish_and_clear();
-    outcomes.sort_by_key(|o| (o.task, o.init));
+    let outcomes = run_nominal(
+        &NominalRun {
+            suite,
+            episodes,
+            jobs: args.jobs,
+            seed: args.seed,
+            config: EpisodeConfig {
+                max_steps: args.max_steps,
+                unprivileged: true,
+                ..EpisodeConfig::default()
+            },
+            cameras: Some(cameras),
+            out: args.out.clone(),
+            quiet: args.quiet,
+            stop_on_error: true,
+        },
+        || {
+            let (mut policy, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
+            // The table needs no hidden states; skipping their copies saves time.
+            policy.set_hidden_layers(Vec::new())?;
+            Ok(policy)
+        },
+    )?;
     print!("{}", table(suite, &args.weights, &outcomes));
     Ok(outcomes)
 }

@@ -13,7 +13,6 @@ use crate::policy::bc::demo_init::{demo_state, DemoInitConfig, DEMO_TEMPLATES, E
 use crate::policy::expert::{ExpertConfig, ScriptedExpert};
 use crate::policy::{Observation, Policy, PolicyOutput};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, InitStates, Preset, Suite};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -194,17 +193,7 @@ pub fn run(args: &CollectDemosArgs) -> Result<(usize, usize), EvalError> {
         }
     }
     let total: usize = groups.iter().map(Vec::len).sum();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(total as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} demos {elapsed_precise} (eta {eta}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = super::progress(total, "demos", args.quiet);
     let queue = Arc::new(Mutex::new(groups.into_iter()));
     let (tx, rx) = mpsc::channel::<Done>();
     let paths = DataPaths::from_env();

@@ -6,8 +6,8 @@ use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
+use super::progress;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
@@ -245,7 +245,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         privileged_flush_target: true,
     };
     let paths = DataPaths::from_env();
-    let bar = progress(todo.len(), args.quiet);
+    let bar = progress(todo.len(), "episodes", args.quiet);
     tch::set_num_threads(1);
     let mut written = Vec::new();
     let split = manifest.config.split.clone();
@@ -275,21 +275,6 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         written,
         resumed: old.len(),
     })
-}
-
-fn progress(n: usize, quiet: bool) -> ProgressBar {
-    let bar = if quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(n as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    bar
 }
 
 /// The one-paragraph summary printed at the end.

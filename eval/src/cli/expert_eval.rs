@@ -1,17 +1,15 @@
 //! `probeact expert-eval`: the scripted expert's success rate per task, on worker threads, with a progress bar.
 
+use super::nominal::{run_nominal, NominalRun};
 use super::Range;
-use crate::episode::{episode_seed, run_episode, EpisodeConfig, EpisodeOutcome};
+use crate::episode::{EpisodeConfig, EpisodeOutcome};
 use crate::error::EvalError;
 use crate::policy::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use nalgebra::Vector3;
-use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};
+use probeact_sim_libero::Suite;
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::PathBuf;
-use std::sync::{mpsc, Arc, Mutex};
 
 /// Options of `expert-eval`.
 #[derive(Debug, Args)]
@@ -105,101 +103,23 @@ pub fn run(args: &ExpertEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
         .iter()
         .flat_map(|t| args.inits.values().into_iter().map(move |i| (*t, i)))
         .collect();
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(episodes.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
-    let queue = Arc::new(Mutex::new(episodes.into_iter()));
-    let (tx, rx) = mpsc::channel();
-    let paths = DataPaths::from_env();
-    let mut workers = Vec::new();
-    for _ in 0..args.jobs.max(1) {
-        let (queue, tx, paths, expert) = (queue.clone(), tx.clone(), paths.clone(), expert.clone());
-        let (seed, max_steps) = (args.seed, args.max_steps);
-        workers.push(std::thread::spawn(move || {
-            let mut env: Option<Env> = None;
-            let mut policy = ScriptedExpert::new(expert);
-            let config = EpisodeConfig {
-                max_steps,
+    let outcomes = run_nominal(
+        &NominalRun {
+            suite,
+            episodes,
+            jobs: args.jobs,
+            seed: args.seed,
+            config: EpisodeConfig {
+                max_steps: args.max_steps,
                 ..EpisodeConfig::default()
-            };
-            loop {
-                let next = queue.lock().ok().and_then(|mut q| q.next());
-                let Some((task, init)) = next else { break };
-                let r = (|| {
-                    if env.as_ref().is_none_or(|e| e.task.index != task) {
-                        env = Some(Env::new(
-                            &paths,
-                            suite,
-                            &task.to_string(),
-                            EnvConfig::default(),
-                        )?);
-                    }
-                    let e = env.as_mut().ok_or(EvalError::Config {
-                        field: "task".into(),
-                        reason: "no environment".into(),
-                    })?;
-                    run_episode(
-                        e,
-                        &mut policy,
-                        init,
-                        episode_seed(seed, task, init),
-                        &config,
-                        |_, _| {},
-                    )
-                })();
-                if tx.send(r).is_err() {
-                    break;
-                }
-            }
-        }));
-    }
-    drop(tx);
-    let mut out_file = match &args.out {
-        Some(p) => Some(std::fs::File::create(p).map_err(|source| EvalError::Io {
-            path: p.clone(),
-            source,
-        })?),
-        None => None,
-    };
-    let mut outcomes = Vec::new();
-    let mut first_err = None;
-    for r in rx {
-        bar.inc(1);
-        match r {
-            Ok(o) => {
-                if let (Some(f), Some(p)) = (out_file.as_mut(), &args.out) {
-                    let line = serde_json::to_string(&o).unwrap_or_default();
-                    writeln!(f, "{line}").map_err(|source| EvalError::Io {
-                        path: p.clone(),
-                        source,
-                    })?;
-                }
-                outcomes.push(o);
-                let ok = outcomes.iter().filter(|o| o.success).count();
-                bar.set_message(format!("success {ok}/{}", outcomes.len()));
-            }
-            Err(e) => {
-                bar.println(format!("episode failed: {e}"));
-                first_err.get_or_insert(e);
-            }
-        }
-    }
-    for w in workers {
-        let _ = w.join();
-    }
-    bar.finish_and_clear();
-    if let Some(e) = first_err {
-        return Err(e);
-    }
-    outcomes.sort_by_key(|o| (o.task, o.init));
+            },
+            cameras: None,
+            out: args.out.clone(),
+            quiet: args.quiet,
+            stop_on_error: false,
+        },
+        || Ok(ScriptedExpert::new(expert.clone())),
+    )?;
     print!("{}", table(suite, &outcomes));
     Ok(outcomes)
 }

@@ -7,6 +7,7 @@ pub mod eval_cmd;
 pub mod expert_eval;
 pub mod manifest;
 pub mod merge;
+pub mod nominal;
 pub mod probe_data;
 pub mod report;
 pub mod train_policy;
@@ -70,6 +71,22 @@ fn config_cmd(args: &ConfigArgs) -> Result<(), crate::EvalError> {
     };
     print!("{}", c.to_annotated_toml()?);
     Ok(())
+}
+
+/// The progress bar every command shows, counting `unit`s (hidden with `--quiet`).
+pub fn progress(n: usize, unit: &str, quiet: bool) -> indicatif::ProgressBar {
+    let bar = if quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(n as u64)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template(&format!(
+            "{{bar:40}} {{pos}}/{{len}} {unit} {{elapsed_precise}} (eta {{eta}}) {{msg}}"
+        ))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
 }
 
 /// A set of indices from `a..b` (end excluded), `a..=b`, `n`, or a comma list of those.

@@ -35,7 +35,6 @@ use crate::benchmark::run_pool;
 use crate::error::EvalError;
 use crate::policy::bc::BcPolicy;
 use clap::Args;
-use indicatif::{ProgressBar, ProgressStyle};
 use plan::{plan, Job};
 use probeact_probe::{Channel, DatasetHeader, DatasetWriter, FeatureDtype, Pooling};
 use probeact_sim_libero::perturb::Category;
@@ -247,17 +246,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
     };
     let workers = args.jobs.clamp(1, jobs.len().max(1));
     tch::set_num_threads(1);
-    let bar = if args.quiet {
-        ProgressBar::hidden()
-    } else {
-        ProgressBar::new(jobs.len() as u64)
-    };
-    bar.set_style(
-        ProgressStyle::with_template(
-            "{bar:40} {pos}/{len} episodes {elapsed_precise} (eta {eta}) {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = super::progress(jobs.len(), "episodes", args.quiet);
     let next_shard = AtomicUsize::new(0);
     let shards: Vec<PathBuf> = (0..workers)
         .map(|i| args.out.join(format!("shard-{i:03}.{SHARD_EXT}")))
