@@ -13,7 +13,7 @@ use probeact_sim_libero::Env;
 use probeact_tracker::Tracker;
 use serde::{Deserialize, Serialize};
 
-use super::record::{Arm, EpisodeRecord, FirstClose, InterventionStats, PerceptionSource};
+use super::record::{Arm, EpisodeRecord, FirstClose, PerceptionSource};
 use super::truth::{AttemptScorer, Interests};
 use crate::error::EvalError;
 use crate::intervention::{CommandKind, Intervention, Perception, StepInput};
@@ -89,34 +89,16 @@ where
         .map(|p| p.pick_place_pairs().len())
         .unwrap_or(0);
     let mut rec = EpisodeRecord {
-        id: spec.id,
-        arm,
-        suite: env.task.suite.name().to_string(),
-        task: env.task.name.clone(),
         task_index: env.task.index,
-        init: spec.init,
-        category: spec.category.clone(),
-        level: spec.level,
-        seed: spec.seed,
-        split: spec.split.clone(),
-        perception: config.perception,
-        success: false,
-        steps: 0,
-        queries: 0,
-        error: None,
         instruction: instruction.clone(),
         subtasks,
-        placed: 0,
-        events: Vec::new(),
-        first_close: None,
-        probe_error_mean: None,
-        attempts: Vec::new(),
-        zones: Vec::new(),
-        intervention: InterventionStats::default(),
-        final_eef: None,
-        wall_s: 0.0,
-        chain_us: 0.0,
-        policy_us: 0.0,
+        ..EpisodeRecord::empty(
+            spec,
+            arm,
+            env.task.suite.name(),
+            &env.task.name,
+            config.perception,
+        )
     };
     let mut scorer = AttemptScorer::default();
     if let Err(e) = episode_body(

@@ -158,14 +158,13 @@ impl EpisodeRecord {
         (self.id, self.arm)
     }
 
-    /// The record of an episode that could not even start (its scene failed to build, say).
-    pub fn errored(
+    /// A record of `spec` with nothing measured yet (`task_index` unknown: `usize::MAX`).
+    pub fn empty(
         spec: &super::EpisodeSpec,
         arm: Arm,
         suite: &str,
         task: &str,
         perception: PerceptionSource,
-        error: String,
     ) -> Self {
         Self {
             id: spec.id,
@@ -182,7 +181,7 @@ impl EpisodeRecord {
             success: false,
             steps: 0,
             queries: 0,
-            error: Some(error),
+            error: None,
             instruction: String::new(),
             subtasks: 0,
             placed: 0,
@@ -196,6 +195,21 @@ impl EpisodeRecord {
             wall_s: 0.0,
             chain_us: 0.0,
             policy_us: 0.0,
+        }
+    }
+
+    /// The record of an episode that could not even start (its scene failed to build, say).
+    pub fn errored(
+        spec: &super::EpisodeSpec,
+        arm: Arm,
+        suite: &str,
+        task: &str,
+        perception: PerceptionSource,
+        error: String,
+    ) -> Self {
+        Self {
+            error: Some(error),
+            ..Self::empty(spec, arm, suite, task, perception)
         }
     }
 }
