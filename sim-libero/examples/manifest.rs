@@ -1,6 +1,6 @@
 //! Writes a benchmark manifest from the installed data:
 //! `cargo run -p probeact-sim-libero --example manifest -- default|paper OUT.json`
-//! (`default`: 4 suites × 10 tasks × 7 categories × 1 = 280 episodes; `paper`: LIBERO-plus's size, 10,040).
+//! (`default`: libero_spatial × 10 tasks × 7 categories × 1 = 70 episodes; `paper`: LIBERO-plus's size, 10,040).
 //! It reads the file back with `Manifest::read_json` (which re-checks every episode) and prints the counts.
 
 use probeact_sim_libero::perturb::manifest::ManifestInputs;

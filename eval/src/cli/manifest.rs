@@ -15,7 +15,8 @@ pub struct ManifestArgs {
     /// `default` (1 episode per category and task) or `paper` (LIBERO-plus's ~10k episodes).
     #[arg(long, default_value = "default")]
     pub scale: String,
-    /// Suites (comma-separated; default: the scale's, the four evaluation suites).
+    /// Suites (comma-separated; default: the scale's: libero_spatial for `default`, the four evaluation suites for
+    /// `paper`).
     #[arg(long, value_delimiter = ',')]
     pub suites: Vec<String>,
     /// Episodes per task for every perturbed category (overrides the scale's counts).

@@ -28,7 +28,7 @@ pub struct ManifestConfig {
     pub name: String,
     /// The split of `EXPERIMENT.md` this manifest is (default `"eval"`).
     pub split: String,
-    /// Suites, in order (default: the four evaluation suites).
+    /// Suites, in order (default: libero_spatial; paper scale: the four evaluation suites).
     pub suites: Vec<Suite>,
     /// Episodes per category and task (default: 1 for each of the seven categories).
     pub episodes_per_task: BTreeMap<Category, usize>,
@@ -39,12 +39,16 @@ pub struct ManifestConfig {
 }
 
 impl Default for ManifestConfig {
-    /// The default manifest: 4 suites × 10 tasks × 7 categories × 1 = 280 episodes (560 for baseline + ProbeAct).
+    /// The default manifest: libero_spatial × 10 tasks × 7 categories × 1 = 70 episodes (140 runs for baseline +
+    /// ProbeAct), sized for this project's 2-core machine: the demo measured ~113 s per episode and arm per worker
+    /// with the shipped BcPolicy (`results/demo-2026-12-13-b`), so ≈ 2.2 h on 2 workers. libero_spatial is the
+    /// suite the shipped policy is trained on; the four evaluation suites at 1 per category and task (280
+    /// episodes) would take ≈ 9 h here. `paper_scale` covers all four.
     fn default() -> Self {
         Self {
             name: "default".into(),
             split: "eval".into(),
-            suites: Suite::EVAL.to_vec(),
+            suites: vec![Suite::Spatial],
             episodes_per_task: Category::PERTURBED.iter().map(|c| (*c, 1)).collect(),
             base_seed: 20_261_213,
             exclude_seeds: BTreeSet::new(),
@@ -60,6 +64,7 @@ impl ManifestConfig {
         let counts = [40, 39, 38, 29, 27, 40, 38];
         Self {
             name: "paper_scale".into(),
+            suites: Suite::EVAL.to_vec(),
             episodes_per_task: Category::PERTURBED.iter().copied().zip(counts).collect(),
             ..Self::default()
         }

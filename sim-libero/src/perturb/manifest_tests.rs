@@ -28,7 +28,7 @@ fn inputs() -> ManifestInputs {
 #[test]
 fn default_and_paper_scale_sizes() {
     let d = Manifest::build(&ManifestConfig::default(), &inputs()).unwrap();
-    assert_eq!(d.episodes.len(), 280);
+    assert_eq!(d.episodes.len(), 70);
     let p = Manifest::build(&ManifestConfig::paper_scale(), &inputs()).unwrap();
     assert_eq!(p.episodes.len(), 10_040);
     // Every level of the level-bearing categories and every noise kind occurs at paper scale.
@@ -88,17 +88,17 @@ fn build_is_deterministic_and_round_trips() {
 fn missing_paraphrases_are_named() {
     let mut i = inputs();
     i.paraphrases.remove(&TaskRef {
-        suite: Suite::Goal,
+        suite: Suite::Spatial,
         name: "task_3".into(),
     });
     let err = Manifest::build(&ManifestConfig::default(), &i)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("libero_goal/task_3"), "{err}");
+    assert!(err.contains("libero_spatial/task_3"), "{err}");
     // Without the language category the same inputs are fine.
     let mut c = ManifestConfig::default();
     c.episodes_per_task.remove(&Category::Language);
-    assert_eq!(Manifest::build(&c, &i).unwrap().episodes.len(), 240);
+    assert_eq!(Manifest::build(&c, &i).unwrap().episodes.len(), 60);
     let c = ManifestConfig {
         suites: vec![Suite::Ninety],
         ..Default::default()
@@ -136,5 +136,5 @@ fn default_manifest_from_installed_data() {
     let i = ManifestInputs::from_data(&paths, &Suite::EVAL).unwrap();
     assert_eq!(i.tasks.len(), 40);
     let m = Manifest::build(&ManifestConfig::default(), &i).unwrap();
-    assert_eq!(m.episodes.len(), 280);
+    assert_eq!(m.episodes.len(), 70);
 }
