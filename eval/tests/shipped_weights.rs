@@ -38,9 +38,15 @@ fn shipped_file_matches_its_manifest() {
             .is_some_and(|c| c.contains("train-policy")),
         "the manifest records the command"
     );
-    assert_eq!(m["file"].as_str(), Some("bc_spatial.safetensors"), "names the shipped file");
+    assert_eq!(
+        m["file"].as_str(),
+        Some("bc_spatial.safetensors"),
+        "names the shipped file"
+    );
     assert!(
-        m["shipped"]["reason"].as_str().is_some_and(|r| !r.is_empty()),
+        m["shipped"]["reason"]
+            .as_str()
+            .is_some_and(|r| !r.is_empty()),
         "says why the artifact is in git"
     );
 }
