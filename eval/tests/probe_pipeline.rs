@@ -82,6 +82,7 @@ fn collect_then_train_then_sweep() {
         max_steps: Some(8),
         perturbed: false,
         fast_render: true,
+        shard: None,
         quiet: true,
     };
     let summary = probe_data::run(&collect).unwrap();
@@ -127,6 +128,40 @@ fn collect_then_train_then_sweep() {
     })
     .unwrap();
     assert_eq!(frames, summary.frames);
+
+    // Two shards as if from two processes, written into one folder: the same episodes (global ids, same
+    // seeds, same lengths) as the unsharded run, and one dataset.
+    let joined = dir.join("joined");
+    let mut parts = Vec::new();
+    for i in 0..2 {
+        parts.extend(
+            probe_data::run(&CollectProbeDataArgs {
+                out: joined.clone(),
+                jobs: 1,
+                shard: Some(format!("{i}/2").parse().unwrap()),
+                ..collect.clone()
+            })
+            .unwrap()
+            .episodes,
+        );
+    }
+    parts.sort_by_key(|e| e.id);
+    let key = |e: &probe_data::ProbeEpisode| (e.id, e.seed, e.steps, e.success);
+    assert_eq!(
+        parts.iter().map(key).collect::<Vec<_>>(),
+        summary.episodes.iter().map(key).collect::<Vec<_>>()
+    );
+    let files = train_probe::dataset_files(&joined).unwrap();
+    assert_eq!(files.len(), 2, "{files:?}");
+    let joined_ds = Dataset::open(&files).unwrap();
+    let mut n = 0;
+    joined_ds
+        .for_each_frame(&[spatial], &mut |_| {
+            n += 1;
+            Ok(())
+        })
+        .unwrap();
+    assert_eq!(n, summary.frames);
 
     // One channel.
     let one = dir.join("probe.safetensors");

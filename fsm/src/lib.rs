@@ -39,7 +39,9 @@
 //!   raises nothing; leaving ρ_exit without a verdict returns silently to Pre-grasp.
 //! - **Hard empty grasp**: `q ≤ ε_limit` after closure → [`Event::HardEmptyGrasp`], back to Pre-grasp.
 //! - **Soft empty grasp**: over a full window of post-closure frames, `Δz_e > τ_lift` while
-//!   `Δz_obj ≤ τ_noise` → [`Event::SoftEmptyGrasp`], back to Pre-grasp.
+//!   `Δz_obj ≤ τ_noise`, both over the window and over its newer half* (an object slipping in the fingers
+//!   rises late: the whole-window mean alone reported real LIBERO rim grasps as empty) →
+//!   [`Event::SoftEmptyGrasp`], back to Pre-grasp.
 //! - **Grasp confirmed**: over the same window, `q > ε_limit` and stable (spread ≤ `q_stable_tol`*),
 //!   `Δz_e > τ_lift` and `Δz_obj > τ_track` → [`Event::GraspConfirmed`], Transporting. All Δz are window
 //!   means, so object and end-effector lag alike during a lift.
@@ -78,6 +80,8 @@
 //! the first to go: 1.1 % of real grasps read as soft empty grasps, 0.7 % of soft empty grasps as confirmed,
 //! and 1.0 % of clean placements as releases off target (the 0.05 m tolerance meets two 15 mm-noisy
 //! positions). Raising `window` buys margin at the price of latency.
+//! These figures predate the newer-half condition of the soft-empty test (see above), which can only make
+//! soft-empty reports rarer; the default tests still check every scene at m = 1.
 //!
 //! ## Speed
 //! `cargo bench -p probeact-fsm --bench step -- --warm-up-time 1 --measurement-time 3` (criterion; one

@@ -119,6 +119,13 @@ impl Window {
         (n > 0).then(|| (Point3::from(sum / n as f64), n))
     }
 
+    /// Mean target height over the newer half of the window (the newest sample included when the window
+    /// holds one), if that half saw the target.
+    pub(crate) fn newer_half_target_z(&self) -> Option<f64> {
+        let skip = self.buf.len() / 2;
+        mean(self.iter().skip(skip).filter_map(|s| s.target.map(|p| p.z)))
+    }
+
     /// Distance between the mean target positions of the older and the newer half of the window, and the
     /// newer half's mean; `None` unless both halves saw the target.
     pub(crate) fn target_drift(&self) -> Option<(f64, Point3<f64>)> {

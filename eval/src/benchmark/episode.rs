@@ -16,8 +16,8 @@ use serde::{Deserialize, Serialize};
 use super::record::{Arm, EpisodeRecord, FirstClose, PerceptionSource};
 use super::truth::{AttemptScorer, Interests};
 use crate::error::EvalError;
-use crate::intervention::{CommandKind, Intervention, Perception, StepInput};
-use crate::policy::{Observation, Policy};
+use crate::intervention::{CommandKind, Intervention, Perception, StepInput, StepRecord};
+use crate::policy::{Action, Observation, Policy};
 
 /// How the episodes run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -67,6 +67,23 @@ pub struct EpisodeSpec {
     pub split: String,
 }
 
+/// One control step as an observer of [`run_arm_observed`] sees it, after the action was sent.
+#[derive(Debug, Clone, Copy)]
+pub struct StepView<'a> {
+    /// Control step index (0-based, settling no-ops excluded).
+    pub step: usize,
+    /// The observation the policy and the chain acted on.
+    pub before: &'a probeact_sim_libero::Observation,
+    /// The policy's proposed action.
+    pub proposed: &'a Action,
+    /// The action sent to the simulator (the proposed one in the baseline arm).
+    pub sent: &'a Action,
+    /// The chain's record of the step.
+    pub record: &'a StepRecord,
+    /// True positions of the objects of interest in `before`, metres (order of [`Interests::names`]).
+    pub truth: &'a [[f64; 3]],
+}
+
 /// Runs `spec` on `env` (already built with the episode's perturbation) for `arm`. The chain runs in both
 /// arms; only in [`Arm::Probeact`] is its action executed.
 pub fn run_arm<P, T, D, F>(
@@ -76,6 +93,26 @@ pub fn run_arm<P, T, D, F>(
     spec: &EpisodeSpec,
     arm: Arm,
     config: &RunConfig,
+) -> EpisodeRecord
+where
+    P: Probe,
+    T: Tracker,
+    D: Detector,
+    F: SafetyFilter,
+{
+    run_arm_observed(env, policy, chain, spec, arm, config, &mut |_, _| {})
+}
+
+/// [`run_arm`], calling `observer` after every control step with the environment (already stepped) and
+/// the step's [`StepView`]: for traces and videos. The observer cannot change the episode.
+pub fn run_arm_observed<P, T, D, F>(
+    env: &mut Env,
+    policy: &mut dyn Policy,
+    chain: &mut Intervention<P, T, D, F>,
+    spec: &EpisodeSpec,
+    arm: Arm,
+    config: &RunConfig,
+    observer: &mut dyn FnMut(&mut Env, StepView<'_>),
 ) -> EpisodeRecord
 where
     P: Probe,
@@ -110,6 +147,7 @@ where
         &instruction,
         &mut rec,
         &mut scorer,
+        observer,
     ) {
         rec.error = Some(e.to_string());
         rec.success = false;
@@ -129,6 +167,7 @@ fn episode_body<P, T, D, F>(
     instruction: &str,
     rec: &mut EpisodeRecord,
     scorer: &mut AttemptScorer,
+    observer: &mut dyn FnMut(&mut Env, StepView<'_>),
 ) -> Result<(), EvalError>
 where
     P: Probe,
@@ -253,7 +292,23 @@ where
                 Arm::Baseline => *a,
                 Arm::Probeact => executed,
             };
-            last = env.step(&sent)?;
+            let before = std::mem::replace(&mut last, env.step(&sent)?);
+            // Ground truth for the observer only: a missing site leaves it empty rather than failing the run.
+            let truth: Vec<[f64; 3]> = interests
+                .positions(env, &before.observation)
+                .map(|ps| ps.iter().map(|p| [p.x, p.y, p.z]).collect())
+                .unwrap_or_default();
+            observer(
+                env,
+                StepView {
+                    step: rec.steps,
+                    before: &before.observation,
+                    proposed: a,
+                    sent: &sent,
+                    record: &step,
+                    truth: &truth,
+                },
+            );
             let obj_z = interests.pick(&last.observation, subtask).map(|p| p.z);
             scorer.step(
                 rec.steps,

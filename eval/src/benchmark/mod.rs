@@ -8,14 +8,16 @@
 //! | [`truth`] | objects of interest and grasp-attempt scoring from the simulator |
 //! | [`pool`] | [`run_pool`]: worker threads with their own environment and policy |
 //! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file |
+//! | [`trace`] | [`trace::Trace`]: per-step JSONL of one episode (`eval --trace`) |
 
 pub mod episode;
 pub mod jsonl;
 pub mod pool;
 pub mod record;
+pub mod trace;
 pub mod truth;
 
-pub use episode::{run_arm, EpisodeSpec, RunConfig};
+pub use episode::{run_arm, run_arm_observed, EpisodeSpec, RunConfig, StepView};
 pub use jsonl::Results;
 pub use pool::run_pool;
 pub use record::{Arm, EpisodeRecord, PerceptionSource};

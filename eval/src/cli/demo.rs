@@ -166,6 +166,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         actions_per_query: 1,
         expert_grasp_offset: expert.then(|| args.grasp_offset.clone()),
         fast_render: false,
+        trace: Some(args.out.join("traces")),
         quiet: false,
     })?;
     let md = report::run(&ReportArgs {

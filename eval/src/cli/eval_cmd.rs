@@ -14,7 +14,7 @@ use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
 use crate::benchmark::{
-    run_arm, run_pool, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig,
+    run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig,
 };
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
@@ -156,6 +156,9 @@ pub struct EvalArgs {
     /// Render without multisampling.
     #[arg(long)]
     pub fast_render: bool,
+    /// Also write a per-step trace of every episode and arm to `DIR/ep<id>-<arm>.jsonl`.
+    #[arg(long)]
+    pub trace: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -254,7 +257,17 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         todo,
         args.jobs,
         || Worker::new(args, &config, subtasks),
-        |w, (ep, arm)| w.episode(&paths, &ep, arm, &split, &run_config, args.fast_render),
+        |w, (ep, arm)| {
+            w.episode(
+                &paths,
+                &ep,
+                arm,
+                &split,
+                &run_config,
+                args.fast_render,
+                args.trace.as_deref(),
+            )
+        },
         |rec: EpisodeRecord| {
             results.append(&rec)?;
             bar.inc(1);
@@ -353,6 +366,7 @@ impl Worker {
         })
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn episode(
         &mut self,
         paths: &DataPaths,
@@ -361,6 +375,7 @@ impl Worker {
         split: &str,
         run: &RunConfig,
         fast_render: bool,
+        trace: Option<&Path>,
     ) -> EpisodeRecord {
         let spec = EpisodeSpec {
             id: ep.id,
@@ -392,14 +407,35 @@ impl Worker {
             Ok(env)
         })();
         match env {
-            Ok(mut env) => run_arm(
-                &mut env,
-                self.policy.as_mut(),
-                &mut self.chain,
-                &spec,
-                arm,
-                run,
-            ),
+            Ok(mut env) => {
+                let mut lines = Trace::default();
+                let rec = run_arm_observed(
+                    &mut env,
+                    self.policy.as_mut(),
+                    &mut self.chain,
+                    &spec,
+                    arm,
+                    run,
+                    &mut |_, v| {
+                        if trace.is_some() {
+                            lines.push(&v);
+                        }
+                    },
+                );
+                if let Some(dir) = trace {
+                    // A trace that cannot be written is said on stderr; the episode's result stands.
+                    let r = std::fs::create_dir_all(dir)
+                        .map_err(|source| EvalError::Io {
+                            path: dir.to_path_buf(),
+                            source,
+                        })
+                        .and_then(|()| lines.write(&Trace::path(dir, ep.id, arm)));
+                    if let Err(e) = r {
+                        eprintln!("episode {} {arm:?}: trace not written: {e}", ep.id);
+                    }
+                }
+                rec
+            }
             Err(e) => EpisodeRecord::errored(
                 &spec,
                 arm,

@@ -77,6 +77,10 @@ pub struct CollectProbeDataArgs {
     /// Worker threads, each with its own environment, policy copy and shard file.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
+    /// Collect only shard i of N of the episode plan (`i/N`, round robin on the episode id; ids stay global,
+    /// so the shard files of every i, put in one folder, form one dataset). For one process per GPU context.
+    #[arg(long)]
+    pub shard: Option<super::eval_cmd::Shard>,
     /// Output folder (created; must not hold shards already).
     #[arg(long)]
     pub out: PathBuf,
@@ -197,9 +201,17 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         .collect();
     let (sha, weight_bytes) = sha256_file(&args.weights)?;
     let paths = DataPaths::from_env();
-    let jobs = plan(args, suite, &paths)?;
+    let mut jobs = plan(args, suite, &paths)?;
+    if let Some(sh) = args.shard {
+        jobs.retain(|j| sh.owns(j.id as usize));
+    }
+    // Sharded runs name their files (and meta) by shard, so that the folders of all shards can be joined.
+    let tag = args
+        .shard
+        .map_or(String::new(), |sh| format!("s{:03}of{:03}-", sh.index, sh.count));
 
-    if args.out.join("meta.json").exists() {
+    let meta_path = args.out.join(format!("{tag}meta.json"));
+    if meta_path.exists() {
         return Err(EvalError::Config {
             field: "--out".into(),
             reason: format!(
@@ -214,6 +226,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         "split": SPLIT,
         "suite": suite.name(),
         "tasks": args.tasks.values(),
+        "shard": args.shard.map(|sh| format!("{}/{}", sh.index, sh.count)),
         "inits": args.inits.values(),
         "episodes_per_init": args.episodes_per_init,
         "base_seed": args.seed,
@@ -249,7 +262,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
     let bar = super::progress(jobs.len(), "episodes", args.quiet);
     let next_shard = AtomicUsize::new(0);
     let shards: Vec<PathBuf> = (0..workers)
-        .map(|i| args.out.join(format!("shard-{i:03}.{SHARD_EXT}")))
+        .map(|i| args.out.join(format!("{tag}shard-{i:03}.{SHARD_EXT}")))
         .collect();
     let mut episodes = Vec::new();
     let mut frames = 0usize;
@@ -300,7 +313,6 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
     meta["channels"] = serde_json::to_value(&channels).unwrap_or_default();
     meta["dtype"] = serde_json::to_value(dtype).unwrap_or_default();
     meta["summary"] = serde_json::to_value(&summary).unwrap_or_default();
-    let meta_path = args.out.join("meta.json");
     let text = serde_json::to_string_pretty(&meta).unwrap_or_default();
     std::fs::write(&meta_path, text).map_err(io_err(&meta_path))?;
     let ok = summary.episodes.iter().filter(|e| e.success).count();

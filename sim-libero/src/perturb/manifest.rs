@@ -36,6 +36,16 @@ pub struct ManifestConfig {
     pub base_seed: u64,
     /// Seeds that must not appear (other splits'; default empty).
     pub exclude_seeds: BTreeSet<u64>,
+    /// Init-state rows episodes draw from, `[start, end)` (default `[0, 25)`: the rows eval's built-in
+    /// policy holds out; its demonstrations are drawn around rows 25–49, and EXPERIMENT.md keeps evaluation
+    /// episodes out of everything trained). Use `[0, 50)` for a policy trained on neither. A manifest file
+    /// without the field (written before it existed) drew from all 50 and reads as `[0, 50)`.
+    #[serde(default = "all_init_states")]
+    pub init_states: [usize; 2],
+}
+
+fn all_init_states() -> [usize; 2] {
+    [0, NUM_INIT_STATES]
 }
 
 impl Default for ManifestConfig {
@@ -52,6 +62,7 @@ impl Default for ManifestConfig {
             episodes_per_task: Category::PERTURBED.iter().map(|c| (*c, 1)).collect(),
             base_seed: 20_261_213,
             exclude_seeds: BTreeSet::new(),
+            init_states: [0, 25],
         }
     }
 }
@@ -189,6 +200,13 @@ impl Manifest {
         if wants(Category::Layout) && inputs.objects.is_empty() {
             return Err(empty("manifest.layout", "distractor objects"));
         }
+        let [lo, hi] = config.init_states;
+        if lo >= hi || hi > NUM_INIT_STATES {
+            return Err(SimError::Config {
+                field: "manifest.init_states",
+                message: format!("[{lo}, {hi}) is not a non-empty range within [0, {NUM_INIT_STATES})"),
+            });
+        }
         let mut seeds = SeedStream::new(config);
         let mut per_category: BTreeMap<Category, usize> = BTreeMap::new();
         let mut episodes = Vec::new();
@@ -203,7 +221,7 @@ impl Manifest {
                         id: episodes.len(),
                         suite: t.suite,
                         task: t.name.clone(),
-                        init_state: (splitmix64(seed ^ 0x1417) % NUM_INIT_STATES as u64) as usize,
+                        init_state: lo + (splitmix64(seed ^ 0x1417) % (hi - lo) as u64) as usize,
                         category,
                         level,
                         seed,
@@ -277,8 +295,12 @@ impl Manifest {
             if let Err(err) = e.perturbation.validate() {
                 return fail(err.to_string());
             }
-            if e.init_state >= NUM_INIT_STATES {
-                return fail(format!("init state {} ≥ {NUM_INIT_STATES}", e.init_state));
+            let [lo, hi] = self.config.init_states;
+            if e.init_state >= NUM_INIT_STATES || e.init_state < lo || e.init_state >= hi {
+                return fail(format!(
+                    "init state {} outside the manifest's init_states [{lo}, {hi})",
+                    e.init_state
+                ));
             }
             if self.config.exclude_seeds.contains(&e.seed) || !seen.insert(e.seed) {
                 return fail(format!("seed {} excluded or repeated", e.seed));

@@ -120,7 +120,7 @@ proptest! {
         prop_assert_eq!(m.seeds().len(), m.episodes.len());
         for e in &m.episodes {
             prop_assert_eq!(e.perturbation.category(), e.category);
-            prop_assert!(e.init_state < NUM_INIT_STATES);
+            prop_assert!(e.init_state < 25, "default init_states are [0, 25)");
         }
     }
 }
@@ -137,4 +137,31 @@ fn default_manifest_from_installed_data() {
     assert_eq!(i.tasks.len(), 40);
     let m = Manifest::build(&ManifestConfig::default(), &i).unwrap();
     assert_eq!(m.episodes.len(), 70);
+}
+
+/// Init states: the default holds out the rows the built-in policy's demonstrations are drawn around; a bad
+/// range is refused; a manifest file written before the field existed reads as drawing from all 50 rows.
+#[test]
+fn init_states_range_is_respected_validated_and_defaults_for_old_files() {
+    let i = inputs();
+    let c = ManifestConfig {
+        init_states: [10, 12],
+        ..Default::default()
+    };
+    let m = Manifest::build(&c, &i).unwrap();
+    assert!(m.episodes.iter().all(|e| (10..12).contains(&e.init_state)));
+    assert!(m.episodes.iter().any(|e| e.init_state == 10));
+    assert!(m.episodes.iter().any(|e| e.init_state == 11));
+    for bad in [[5, 5], [7, 3], [0, 51]] {
+        let c = ManifestConfig {
+            init_states: bad,
+            ..Default::default()
+        };
+        let e = Manifest::build(&c, &i).unwrap_err().to_string();
+        assert!(e.contains("init_states"), "{e}");
+    }
+    let mut v = serde_json::to_value(ManifestConfig::default()).unwrap();
+    v.as_object_mut().unwrap().remove("init_states");
+    let old: ManifestConfig = serde_json::from_value(v).unwrap();
+    assert_eq!(old.init_states, [0, NUM_INIT_STATES]);
 }

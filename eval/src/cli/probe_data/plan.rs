@@ -157,6 +157,8 @@ pub(super) fn plan(
                 .collect(),
             base_seed: args.seed,
             exclude_seeds: excluded,
+            // Unused: each job takes its init state from --inits, not from the manifest.
+            ..ManifestConfig::default()
         };
         let manifest = Manifest::build(&config, &inputs)?;
         for &task in &tasks {
@@ -271,6 +273,7 @@ mod tests {
             max_steps: None,
             perturbed,
             fast_render: true,
+            shard: None,
             quiet: true,
         }
     }
