@@ -57,7 +57,8 @@ impl Default for ProbeConfig {
 }
 
 impl ProbeConfig {
-    /// Checks ranges: at least one slot, dropout in `[0, 1)`, threshold in `[0, 1]`, no zero width.
+    /// Checks ranges: at least one slot, dropout in `[0, 1)`, threshold in `[0, 1]`, no zero width, no
+    /// zero pooling grid.
     pub fn validate(&self) -> Result<(), ProbeError> {
         if self.mlp.slots == 0 {
             return Err(ProbeError::config("mlp.slots", "must be at least 1"));
@@ -79,6 +80,9 @@ impl ProbeConfig {
         }
         if self.pca.n_components == 0 {
             return Err(ProbeError::config("pca.n_components", "must be at least 1"));
+        }
+        if let crate::hidden::Pooling::ImgSpatial { grid: 0 } = self.pooling {
+            return Err(ProbeError::config("pooling.grid", "must be at least 1"));
         }
         Ok(())
     }

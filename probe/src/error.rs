@@ -67,6 +67,22 @@ pub enum ProbeError {
         #[source]
         source: tch::TchError,
     },
+    /// The PCA was asked for more components than the data have independent directions (identical or
+    /// collinear rows: every frame the same, or a few distinct instructions' language features).
+    #[error(
+        "pca: the {rows}×{dim} data have numerical rank {rank}, fewer than n_components {n_components} \
+         (ask for at most {rank} components)"
+    )]
+    Rank {
+        /// Rows of the data.
+        rows: usize,
+        /// Row width.
+        dim: usize,
+        /// Singular values above the tolerance (see [`crate::pca::Pca::fit`]).
+        rank: usize,
+        /// Components asked for.
+        n_components: usize,
+    },
     /// There was no data where some was needed (an empty dataset, an empty validation split).
     #[error("no data: {what}")]
     Empty {

@@ -18,7 +18,7 @@ use serde::{Deserialize, Serialize};
 use tch::{Device, Tensor};
 
 use crate::config::ProbeConfig;
-use crate::error::{ProbeError, TorchContext};
+use crate::error::{check_finite, ProbeError, TorchContext};
 use crate::mlp::ProbeMlp;
 use crate::model::{TargetScaling, TrainedProbe};
 use crate::pca::Pca;
@@ -137,9 +137,16 @@ impl TrainedProbe {
             .map_err(|e| ProbeError::format(path, format!("writing safetensors: {e}")))
     }
 
-    /// Reads a probe saved by [`TrainedProbe::save`] onto `device`.
+    /// Reads a probe saved by [`TrainedProbe::save`] onto `device`. Every error names the file: a bad header
+    /// value (config out of range, widths that disagree) is [`ProbeError::Format`], a tensor of the wrong
+    /// dtype or shape is [`ProbeError::Shape`] and a NaN or infinite weight [`ProbeError::NonFinite`], each
+    /// with the path in front of the tensor's name.
     pub fn load(path: impl AsRef<Path>, device: Device) -> Result<Self, ProbeError> {
         let path = path.as_ref();
+        Self::load_unnamed(path, device).map_err(|e| in_file(path, e))
+    }
+
+    fn load_unnamed(path: &Path, device: Device) -> Result<Self, ProbeError> {
         let bytes = std::fs::read(path).map_err(|e| ProbeError::io(path, e))?;
         let bad = |reason: String| ProbeError::format(path, reason);
         let (_, metadata) = SafeTensors::read_metadata(&bytes)
@@ -172,7 +179,7 @@ impl TrainedProbe {
                 .map_err(|_| bad(format!("missing tensor `{name}`")))?;
             if t.dtype() != dtype || t.shape() != shape {
                 return Err(ProbeError::shape(
-                    format!("{}: {name}", path.display()),
+                    name,
                     format!("{dtype:?} {shape:?}"),
                     format!("{:?} {:?}", t.dtype(), t.shape()),
                 ));
@@ -196,20 +203,38 @@ impl TrainedProbe {
                 .and_then(|t| t.f_to_device(device))
                 .ctx(what)
         };
+        // A flipped bit in a weight is invisible to the shape checks; a NaN or infinity at least is not.
+        let finite32 = |name: &str, v: Vec<f32>| check_finite(name, &v).map(|()| v);
+        let finite64 = |name: &str, v: Vec<f64>| match v.iter().position(|x| !x.is_finite()) {
+            Some(index) => Err(ProbeError::NonFinite {
+                what: name.to_string(),
+                index,
+            }),
+            None => Ok(v),
+        };
         let mean = to_dev(
-            f32s(get("pca.mean", Dtype::F32, &[d])?),
+            finite32("pca.mean", f32s(get("pca.mean", Dtype::F32, &[d])?))?,
             &[d as i64],
             "pca.mean",
         )?;
         let comps = to_dev(
-            f32s(get("pca.components", Dtype::F32, &[k, d])?),
+            finite32(
+                "pca.components",
+                f32s(get("pca.components", Dtype::F32, &[k, d])?),
+            )?,
             &[k as i64, d as i64],
             "pca.components",
         )?;
-        let var = f64s(get("pca.explained_variance", Dtype::F64, &[k])?);
+        let var = finite64(
+            "pca.explained_variance",
+            f64s(get("pca.explained_variance", Dtype::F64, &[k])?),
+        )?;
         let pca = Pca::from_tensors(mean, comps, var)?;
         let input_scale = f64s(get("scale.input", Dtype::F64, &[1])?)[0];
-        let tm = f64s(get("scale.target_mean", Dtype::F64, &[3])?);
+        let tm = finite64(
+            "scale.target_mean",
+            f64s(get("scale.target_mean", Dtype::F64, &[3])?),
+        )?;
         let ts = f64s(get("scale.target_std", Dtype::F64, &[3])?);
         let target = TargetScaling {
             mean: [tm[0], tm[1], tm[2]],
@@ -220,10 +245,13 @@ impl TrainedProbe {
         mlp.load_weights(|name| {
             let full = format!("mlp.{name}");
             match st.tensor(&full) {
-                Ok(t) if t.dtype() == Dtype::F32 => Some((
-                    f32s(t.data()),
-                    t.shape().iter().map(|&s| s as i64).collect(),
-                )),
+                Ok(t) if t.dtype() == Dtype::F32 => match finite32(&full, f32s(t.data())) {
+                    Ok(v) => Some((v, t.shape().iter().map(|&s| s as i64).collect())),
+                    Err(e) => {
+                        first_err.get_or_insert(e);
+                        None
+                    }
+                },
                 Ok(t) => {
                     first_err.get_or_insert_with(|| {
                         bad(format!("`{full}` is {:?}, not F32", t.dtype()))
@@ -242,6 +270,32 @@ impl TrainedProbe {
             )));
         }
         TrainedProbe::from_parts(header.config, pca, input_scale, target, mlp)
+    }
+}
+
+/// Puts `path` into an error from loading it: errors that already name it pass through; a Shape or NonFinite
+/// gets the path before the tensor's name; anything else becomes a Format error of the file.
+fn in_file(path: &Path, e: ProbeError) -> ProbeError {
+    let named = |what: String| format!("{}: {what}", path.display());
+    match e {
+        ProbeError::Format { .. } | ProbeError::Io { .. } => e,
+        ProbeError::Shape {
+            what,
+            expected,
+            got,
+        } => ProbeError::Shape {
+            what: named(what),
+            expected,
+            got,
+        },
+        ProbeError::NonFinite { what, index } => ProbeError::NonFinite {
+            what: named(what),
+            index,
+        },
+        ProbeError::Config { field, reason } => {
+            ProbeError::format(path, format!("header config `{field}`: {reason}"))
+        }
+        other => ProbeError::format(path, other.to_string()),
     }
 }
 

@@ -16,9 +16,10 @@ pub struct ImageTokens {
 }
 
 impl ImageTokens {
-    /// Number of tokens of this image.
+    /// Number of tokens of this image (saturating: a layout whose product overflows is rejected by
+    /// [`HiddenState::new`]).
     pub fn len(&self) -> usize {
-        self.rows * self.cols
+        self.rows.saturating_mul(self.cols)
     }
 
     /// Whether the image has no tokens.
@@ -47,14 +48,22 @@ pub struct HiddenState {
 }
 
 impl HiddenState {
-    /// Builds a hidden state, checking that `data` is `tokens × dim`, finite, and that the layout's ranges fit.
+    /// Builds a hidden state, checking that `data` is `tokens × dim`, finite, and that the layout's ranges fit
+    /// (sizes from a server reply or a file whose products overflow `usize` are errors, not panics).
     pub fn new(
         tokens: usize,
         dim: usize,
         data: Vec<f32>,
         layout: TokenLayout,
     ) -> Result<Self, ProbeError> {
-        if data.len() != tokens * dim {
+        let want = tokens.checked_mul(dim).ok_or_else(|| {
+            ProbeError::shape(
+                "hidden state",
+                format!("{tokens}×{dim} values"),
+                "a size that overflows usize",
+            )
+        })?;
+        if data.len() != want {
             return Err(ProbeError::shape(
                 "hidden state",
                 format!("{tokens}×{dim}"),
@@ -69,21 +78,25 @@ impl HiddenState {
             ));
         }
         check_finite("hidden state", &data)?;
+        let fits = |start: usize, len: Option<usize>| {
+            len.and_then(|l| start.checked_add(l))
+                .is_some_and(|end| end <= tokens)
+        };
         for (i, img) in layout.images.iter().enumerate() {
-            if img.start + img.len() > tokens {
+            if !fits(img.start, img.rows.checked_mul(img.cols)) {
                 return Err(ProbeError::shape(
                     format!("layout.images[{i}]"),
                     format!("tokens within 0..{tokens}"),
-                    format!("{}..{}", img.start, img.start + img.len()),
+                    format!("start {} + {}×{}", img.start, img.rows, img.cols),
                 ));
             }
         }
         if let Some((start, len)) = layout.language {
-            if start + len > tokens {
+            if !fits(start, Some(len)) {
                 return Err(ProbeError::shape(
                     "layout.language",
                     format!("tokens within 0..{tokens}"),
-                    format!("{start}..{}", start + len),
+                    format!("start {start} + {len}"),
                 ));
             }
         }
@@ -186,19 +199,54 @@ impl std::fmt::Display for Pooling {
 }
 
 impl Pooling {
-    /// Length of the pooled vector for tokens of width `dim`.
+    /// Length of the pooled vector for tokens of width `dim` (saturating: a grid that large fits no hidden
+    /// state, and [`Pooling::pool`] rejects it).
     pub fn output_dim(&self, dim: usize) -> usize {
         match self {
-            Pooling::ImgSpatial { grid } => grid * grid * dim,
+            Pooling::ImgSpatial { grid } => grid.saturating_mul(*grid).saturating_mul(dim),
             _ => dim,
         }
     }
 
     /// Pools `h` into a new vector of [`Pooling::output_dim`] values.
     pub fn pool(&self, h: &HiddenState) -> Result<Vec<f32>, ProbeError> {
+        // The grid is checked against the layout before the output is allocated (a grid from a corrupt
+        // file would otherwise ask for an impossible allocation).
+        if let Pooling::ImgSpatial { grid } = *self {
+            self.spatial_image(h, grid)?;
+        }
         let mut out = vec![0.0; self.output_dim(h.dim)];
         self.pool_into(h, &mut out)?;
         Ok(out)
+    }
+
+    fn layout_err(&self, reason: &str) -> ProbeError {
+        ProbeError::Layout {
+            pooling: self.to_string(),
+            reason: reason.to_string(),
+        }
+    }
+
+    /// The front camera's tokens, which a `grid × grid` pooling must fit.
+    fn spatial_image<'h>(
+        &self,
+        h: &'h HiddenState,
+        grid: usize,
+    ) -> Result<&'h ImageTokens, ProbeError> {
+        let img = h
+            .layout
+            .images
+            .first()
+            .ok_or_else(|| self.layout_err("no image tokens"))?;
+        if grid == 0 || grid > img.rows || grid > img.cols {
+            return Err(self.layout_err(&format!(
+                "grid {grid} must be in 1..={} for a {}×{} patch grid",
+                img.rows.min(img.cols),
+                img.rows,
+                img.cols
+            )));
+        }
+        Ok(img)
     }
 
     /// Pools `h` into `out`, which must hold [`Pooling::output_dim`] values.
@@ -207,25 +255,10 @@ impl Pooling {
         if out.len() != want {
             return Err(ProbeError::shape(format!("{self} output"), want, out.len()));
         }
-        let layout_err = |reason: &str| ProbeError::Layout {
-            pooling: self.to_string(),
-            reason: reason.to_string(),
-        };
+        let layout_err = |reason: &str| self.layout_err(reason);
         match *self {
             Pooling::ImgSpatial { grid } => {
-                let img = h
-                    .layout
-                    .images
-                    .first()
-                    .ok_or_else(|| layout_err("no image tokens"))?;
-                if grid == 0 || grid > img.rows || grid > img.cols {
-                    return Err(layout_err(&format!(
-                        "grid {grid} must be in 1..={} for a {}×{} patch grid",
-                        img.rows.min(img.cols),
-                        img.rows,
-                        img.cols
-                    )));
-                }
+                let img = self.spatial_image(h, grid)?;
                 for (cell, chunk) in out.chunks_mut(h.dim).enumerate() {
                     let (gr, gc) = (cell / grid, cell % grid);
                     let (r0, r1) = bin(gr, grid, img.rows);
@@ -262,115 +295,5 @@ fn bin(i: usize, g: usize, n: usize) -> (usize, usize) {
 }
 
 #[cfg(test)]
-mod tests {
-    #![allow(clippy::unwrap_used)]
-    use super::*;
-    use proptest::prelude::*;
-
-    fn grid_state(rows: usize, cols: usize, dim: usize, extra: usize) -> HiddenState {
-        let tokens = rows * cols + extra;
-        let data: Vec<f32> = (0..tokens * dim)
-            .map(|i| (i % 97) as f32 * 0.25 - 3.0)
-            .collect();
-        let layout = TokenLayout {
-            images: vec![ImageTokens {
-                start: 0,
-                rows,
-                cols,
-            }],
-            language: (extra > 0).then_some((rows * cols, extra)),
-        };
-        HiddenState::new(tokens, dim, data, layout).unwrap()
-    }
-
-    #[test]
-    fn img_spatial_averages_blocks_of_a_16x16_grid() {
-        let h = grid_state(16, 16, 3, 5);
-        let v = Pooling::ImgSpatial { grid: 4 }.pool(&h).unwrap();
-        assert_eq!(v.len(), 48);
-        // Cell (1, 2) covers rows 4..8 and columns 8..12.
-        let mut want = [0.0f64; 3];
-        for r in 4..8 {
-            for c in 8..12 {
-                for (d, w) in want.iter_mut().enumerate() {
-                    *w += f64::from(h.data()[(r * 16 + c) * 3 + d]) / 16.0;
-                }
-            }
-        }
-        for d in 0..3 {
-            assert!((f64::from(v[(4 + 2) * 3 + d]) - want[d]).abs() < 1e-5);
-        }
-    }
-
-    #[test]
-    fn lang_mean_and_last_token_read_the_right_tokens() {
-        let h = grid_state(2, 2, 2, 3);
-        assert_eq!(
-            Pooling::LastToken.pool(&h).unwrap(),
-            h.data()[12..14].to_vec()
-        );
-        let lm = Pooling::LangMean.pool(&h).unwrap();
-        let want0 = (h.data()[8] + h.data()[10] + h.data()[12]) / 3.0;
-        assert!((lm[0] - want0).abs() < 1e-6);
-    }
-
-    #[test]
-    fn missing_layout_parts_are_errors() {
-        let h = HiddenState::new(2, 2, vec![0.0; 4], TokenLayout::default()).unwrap();
-        assert!(matches!(
-            Pooling::ImgMean.pool(&h),
-            Err(ProbeError::Layout { .. })
-        ));
-        assert!(matches!(
-            Pooling::LangMean.pool(&h),
-            Err(ProbeError::Layout { .. })
-        ));
-        assert!(Pooling::LastToken.pool(&h).is_ok());
-        let g = grid_state(2, 2, 1, 0);
-        assert!(matches!(
-            Pooling::ImgSpatial { grid: 3 }.pool(&g),
-            Err(ProbeError::Layout { .. })
-        ));
-    }
-
-    #[test]
-    fn bad_hidden_states_are_rejected() {
-        assert!(HiddenState::new(2, 2, vec![0.0; 3], TokenLayout::default()).is_err());
-        assert!(HiddenState::new(1, 2, vec![0.0, f32::NAN], TokenLayout::default()).is_err());
-        let layout = TokenLayout {
-            images: vec![ImageTokens {
-                start: 1,
-                rows: 2,
-                cols: 2,
-            }],
-            language: None,
-        };
-        assert!(HiddenState::new(4, 1, vec![0.0; 4], layout).is_err());
-    }
-
-    proptest! {
-        /// Pooling a constant grid gives the constant back, for every grid size and shape.
-        #[test]
-        fn pooling_preserves_constants(rows in 1usize..9, cols in 1usize..9, g in 1usize..5, c in -5.0f32..5.0) {
-            prop_assume!(g <= rows && g <= cols);
-            let layout = TokenLayout { images: vec![ImageTokens { start: 0, rows, cols }], language: None };
-            let h = HiddenState::new(rows * cols, 2, vec![c; rows * cols * 2], layout).unwrap();
-            for v in (Pooling::ImgSpatial { grid: g }).pool(&h).unwrap() {
-                prop_assert!((v - c).abs() < 1e-5);
-            }
-        }
-
-        /// Adaptive bins cover every row exactly when the grid divides the size, and never miss a row.
-        #[test]
-        fn bins_cover_the_axis(n in 1usize..40, g in 1usize..10) {
-            prop_assume!(g <= n);
-            let mut covered = vec![false; n];
-            for i in 0..g {
-                let (a, b) = bin(i, g, n);
-                prop_assert!(a < b && b <= n);
-                covered[a..b].iter_mut().for_each(|c| *c = true);
-            }
-            prop_assert!(covered.iter().all(|c| *c));
-        }
-    }
-}
+#[path = "hidden_tests.rs"]
+mod tests;

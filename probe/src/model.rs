@@ -115,10 +115,13 @@ impl TrainedProbe {
             ));
         }
         let positive = |v: f64| v.is_finite() && v > 0.0;
-        if !(positive(input_scale) && target.std.iter().all(|s| positive(*s))) {
+        if !(positive(input_scale)
+            && target.std.iter().all(|s| positive(*s))
+            && target.mean.iter().all(|m| m.is_finite()))
+        {
             return Err(ProbeError::config(
                 "scaling",
-                "input_scale and target std must be positive and finite",
+                "input_scale and target std must be positive and finite, target mean finite",
             ));
         }
         let dev = mlp.device();

@@ -201,3 +201,111 @@ fn corrupted_and_mismatched_files_are_errors() {
         "architecture mismatch"
     );
 }
+
+/// Regression: loading errors that came from the header's config, the PCA parts or the MLP weights did not
+/// name the file (`invalid config `confidence_threshold``, `shape mismatch in mlp.head.bias`), and NaN
+/// weights loaded silently. Every one now carries the path.
+#[test]
+fn regression_probe_load_errors_name_the_file() {
+    let (probe, _) = small_probe();
+    let good = tmp("named_good.safetensors");
+    probe.save(&good, serde_json::Value::Null).unwrap();
+    let bad = tmp("named_bad.safetensors");
+    let shown = bad.display().to_string();
+    let load_err = || TrainedProbe::load(&bad, Device::Cpu).unwrap_err();
+
+    rewrite(&good, &bad, |_, meta| {
+        let mut h: serde_json::Value = serde_json::from_str(&meta["probeact_probe"]).unwrap();
+        h["config"]["confidence_threshold"] = serde_json::json!(2.0);
+        meta.insert("probeact_probe".into(), h.to_string());
+    });
+    let e = load_err();
+    assert!(matches!(e, ProbeError::Format { .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(
+        text.contains(&shown) && text.contains("confidence_threshold"),
+        "{text}"
+    );
+
+    rewrite(&good, &bad, |tensors, _| {
+        tensors.retain(|t| t.0 != "mlp.head.bias")
+    });
+    let text = load_err().to_string();
+    assert!(
+        text.contains(&shown) && text.contains("mlp.head.bias") && text.contains("missing"),
+        "{text}"
+    );
+
+    rewrite(&good, &bad, |_, meta| {
+        let mut h: serde_json::Value = serde_json::from_str(&meta["probeact_probe"]).unwrap();
+        h["config"]["mlp"]["hidden"] = serde_json::json!([32, 17]);
+        meta.insert("probeact_probe".into(), h.to_string());
+    });
+    let e = load_err();
+    assert!(matches!(e, ProbeError::Shape { .. }), "{e:?}");
+    assert!(e.to_string().contains(&shown), "{e}");
+
+    // A NaN in a weight (a flipped exponent bit): named, with the tensor and the index.
+    rewrite(&good, &bad, |tensors, _| {
+        let t = tensors
+            .iter_mut()
+            .find(|t| t.0 == "mlp.head.weight")
+            .unwrap();
+        t.3[8..12].copy_from_slice(&f32::NAN.to_le_bytes());
+    });
+    match load_err() {
+        ProbeError::NonFinite { what, index } => {
+            assert!(
+                what.contains(&shown) && what.contains("mlp.head.weight"),
+                "{what}"
+            );
+            assert_eq!(index, 2);
+        }
+        other => panic!("{other:?}"),
+    }
+    rewrite(&good, &bad, |tensors, _| {
+        let t = tensors
+            .iter_mut()
+            .find(|t| t.0 == "pca.components")
+            .unwrap();
+        t.3[0..4].copy_from_slice(&f32::INFINITY.to_le_bytes());
+    });
+    assert!(
+        matches!(load_err(), ProbeError::NonFinite { index: 0, .. }),
+        "infinite PCA loading"
+    );
+    rewrite(&good, &bad, |tensors, _| {
+        let t = tensors
+            .iter_mut()
+            .find(|t| t.0 == "scale.target_mean")
+            .unwrap();
+        t.3[0..8].copy_from_slice(&f64::NAN.to_le_bytes());
+    });
+    assert!(load_err().to_string().contains("scale.target_mean"));
+
+    // Another dtype than the format's: the PCA mean as f64 (same element count), an MLP weight as f16.
+    rewrite(&good, &bad, |tensors, _| {
+        let t = tensors.iter_mut().find(|t| t.0 == "pca.mean").unwrap();
+        let v: Vec<u8> =
+            t.3.chunks_exact(4)
+                .flat_map(|c| f64::from(f32::from_le_bytes([c[0], c[1], c[2], c[3]])).to_le_bytes())
+                .collect();
+        t.1 = safetensors::Dtype::F64;
+        t.3 = v;
+    });
+    let e = load_err();
+    assert!(
+        matches!(&e, ProbeError::Shape { what, got, .. } if what.contains(&shown) && got.contains("F64")),
+        "{e}"
+    );
+    rewrite(&good, &bad, |tensors, _| {
+        let t = tensors.iter_mut().find(|t| t.0 == "mlp.head.bias").unwrap();
+        t.3.truncate(t.3.len() / 2);
+        t.1 = safetensors::Dtype::F16;
+    });
+    let text = load_err().to_string();
+    assert!(
+        text.contains(&shown) && text.contains("mlp.head.bias") && text.contains("F16"),
+        "{text}"
+    );
+}

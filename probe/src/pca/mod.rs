@@ -110,6 +110,14 @@ pub struct Pca {
 
 impl Pca {
     /// Fits `config.n_components` principal components of the rows of `source`, computing on `device`.
+    ///
+    /// # Errors
+    /// [`ProbeError::Rank`] when the data have fewer independent directions than `n_components`: singular
+    /// values at or below `σ_max · √max(n, d) · ε_f32` (the float32 rounding floor of the streamed products)
+    /// do not count. A deficiency hidden under larger rounding noise (rows with a large common offset) is
+    /// not detected; the trailing components are then noise directions, as sklearn returns them.
+    /// [`ProbeError::Config`] for `n_components` outside `1..=min(n, d)`, [`ProbeError::NonFinite`] for a
+    /// NaN or infinite input.
     pub fn fit(
         source: &mut dyn RowSource,
         config: &PcaConfig,
@@ -170,7 +178,9 @@ impl Pca {
             let _ = gb.f_addmm_(&b64.f_tr()?, &b64).ctx("pca BᵀB")?;
             Ok(())
         })?;
+        rank::check_variance(&gb, n, d, k)?;
         let (evals, evecs) = gb.f_linalg_eigh("L").ctx("pca eigh")?;
+        rank::check_rank(&evals, n, d, k)?;
         // eigh sorts ascending: the top k are the last k columns, reversed.
         let top = Tensor::f_arange_start_step(li - 1, li - 1 - k as i64, -1, (Kind::Int64, device))
             .ctx("pca top")?;
@@ -342,7 +352,13 @@ fn centred_block(block: &[f32], d: usize, mean: &Tensor) -> Result<Tensor, Probe
 fn normalise(z: &Tensor, g: &Tensor) -> Result<Tensor, ProbeError> {
     let l = g.size()[0];
     let trace = g.f_trace().ctx("pca G")?.double_value(&[]);
-    let jitter = 1e-12 * (trace / l as f64).max(f64::MIN_POSITIVE);
+    // No variance along Q (constant data): nothing to scale, and a Cholesky factor of the bare jitter would
+    // underflow to zero in f32 and turn Z R⁻¹ into NaN.
+    if !(trace.is_finite() && trace > 0.0) {
+        let (q, _) = Tensor::f_linalg_qr(z, "reduced").ctx("pca QR")?;
+        return Ok(q);
+    }
+    let jitter = 1e-12 * trace / l as f64;
     let eye = Tensor::f_eye(l, (Kind::Double, g.device())).ctx("pca G")?;
     let scaled = match g
         .f_add(&eye.f_mul_scalar(jitter).ctx("pca G")?)
@@ -350,8 +366,21 @@ fn normalise(z: &Tensor, g: &Tensor) -> Result<Tensor, ProbeError> {
     {
         Ok(r) => {
             let r32 = r.f_to_kind(Kind::Float).ctx("pca R")?;
-            r32.f_linalg_solve_triangular(z, true, false, false)
+            let s = r32
+                .f_linalg_solve_triangular(z, true, false, false)
+                .ctx("pca Z R⁻¹")?;
+            // A factor too small for f32 gives inf or NaN: qr(Z) spans the same space.
+            let finite = s
+                .f_isfinite()
+                .and_then(|f| f.f_all())
                 .ctx("pca Z R⁻¹")?
+                .int64_value(&[])
+                != 0;
+            if finite {
+                s
+            } else {
+                z.shallow_clone()
+            }
         }
         Err(_) => z.shallow_clone(),
     };
@@ -376,5 +405,6 @@ fn flip_signs(components: &Tensor) -> Result<Tensor, ProbeError> {
     components.f_mul(&signs).ctx("svd_flip")
 }
 
+mod rank;
 #[cfg(test)]
 mod tests;

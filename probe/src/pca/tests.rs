@@ -109,3 +109,74 @@ fn bad_inputs_are_errors() {
     ));
     assert!(SliceRows::new(&y[..39], 4, 3).is_err());
 }
+
+/// `n × d` rows drawn from `distinct` fixed rows in turn: rank `distinct − 1` once centred.
+fn repeated_rows(n: usize, d: usize, distinct: usize, seed: u64) -> Vec<f32> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let rows: Vec<Vec<f32>> = (0..distinct)
+        .map(|_| {
+            (0..d)
+                .map(|_| 0.3 * Distribution::<f32>::sample(&StandardNormal, &mut rng) + 0.1)
+                .collect()
+        })
+        .collect();
+    (0..n).flat_map(|i| rows[i % distinct].clone()).collect()
+}
+
+/// Regression: constant rows (layer 0's last token) made `linalg.eigh` fail with a raw libtorch error, and
+/// rows of rank 1 (two instructions' language means) gave 7 of 8 components of rounding noise. Both are now
+/// [`ProbeError::Rank`] naming the rank.
+#[test]
+fn regression_pca_rank_below_components() {
+    tch::set_num_threads(1);
+    let cfg = |k| PcaConfig {
+        n_components: k,
+        ..PcaConfig::default()
+    };
+    let fit =
+        |x: &[f32], d, k| Pca::fit(&mut SliceRows::new(x, d, 16).unwrap(), &cfg(k), Device::Cpu);
+    let constant = vec![1.5f32; 40 * 30];
+    match fit(&constant, 30, 8) {
+        Err(ProbeError::Rank {
+            rows: 40,
+            dim: 30,
+            rank: 0,
+            n_components: 8,
+        }) => {}
+        other => panic!("{:?}", other.map(|p| p.explained_variance().to_vec())),
+    }
+    let two = repeated_rows(40, 512, 2, 9);
+    let e = fit(&two, 512, 36).unwrap_err();
+    assert!(matches!(e, ProbeError::Rank { rank: 1, .. }), "{e}");
+    let text = e.to_string();
+    assert!(
+        text.contains("rank 1") && text.contains("n_components 36") && text.contains("40×512"),
+        "{text}"
+    );
+    // As many components as the rank: fine.
+    let one = fit(&two, 512, 1).unwrap();
+    assert!(one.explained_variance()[0] > 1.0);
+    // Full-rank data with small trailing variance are not flagged.
+    let (noisy, _) = planted(40, 30, &[5.0, 4.0, 3.0], 1e-3, 4);
+    let p = fit(&noisy, 30, 8).unwrap();
+    assert!(p.explained_variance()[7] > 0.0);
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// Noise-free data of planted rank r fit k ≤ r components and refuse k > r, naming r.
+    #[test]
+    fn planted_rank_is_detected(r in 1usize..6, k in 1usize..10, seed in 0u64..1000) {
+        tch::set_num_threads(1);
+        let sv: Vec<f64> = (0..r).map(|i| 6.0 - i as f64).collect();
+        let (x, _) = planted(50, 24, &sv, 0.0, seed);
+        let cfg = PcaConfig { n_components: k, ..PcaConfig::default() };
+        let got = Pca::fit(&mut SliceRows::new(&x, 24, 16).unwrap(), &cfg, Device::Cpu);
+        if k <= r {
+            proptest::prop_assert!(got.is_ok(), "{:?}", got.err());
+        } else {
+            let ok = matches!(got, Err(ProbeError::Rank { rank, .. }) if rank == r);
+            proptest::prop_assert!(ok, "r {} k {}: {:?}", r, k, got.err());
+        }
+    }
+}
