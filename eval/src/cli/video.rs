@@ -1,0 +1,533 @@
+//! `probeact video`: one benchmark episode as an animated GIF of the agentview camera with the chain drawn in
+//! — tracks, the target, detections, zones, the simulator's true objects and the end effector, projected
+//! through the camera's pinhole model ([`camera`]) — and a text strip: step, phase, subtask, the last event,
+//! ‖a_cbf − a‖, the command and the zone count ([`overlay`] has the legend).
+//!
+//! The episode runs through [`run_arm_observed`], the benchmark's own episode loop ([`run_arm`] is the same
+//! function with a no-op observer), so the video shows exactly the episode `probeact eval` scores, and the
+//! command prints the same [`EpisodeRecord`]. Rendering happens in the observer, after each step's action was
+//! sent: the image shows the scene after the action, the marks what the chain saw and decided on that step
+//! (one control step, 50 ms, earlier). The video's own cameras are separate from the policy's, so they change
+//! nothing the policy sees; under a sensor-noise perturbation the frame is corrupted with the episode's noise
+//! model (its frame index counts video frames, so the pattern is not the policy's own).
+//!
+//! GIF only: MP4 needs an H.264 encoder (ffmpeg), which this machine does not have. A frame is shown
+//! `every × 5` hundredths of a second (real time at 20 Hz control); the last frame (the final state, with the
+//! outcome in the strip) is held for 2 s.
+//!
+//! ```sh
+//! probeact video --suite libero_spatial --task 0 --init 15 --out ep.gif        # shipped BcPolicy and probe
+//! probeact video --policy expert --expert-grasp-offset 0.06,0,0 --task 0 --init 15 --out phantom.gif
+//! probeact video --manifest demo-out/manifest.json --episode 1 --arm baseline --out ep1-base.gif
+//! ```
+//!
+//! Measured figures are in `eval/README.md` (section `probeact video`).
+//!
+//! [`run_arm`]: crate::benchmark::run_arm
+
+pub mod animation;
+pub mod camera;
+pub mod overlay;
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use clap::Args;
+use nalgebra::Vector3;
+use probeact_probe::{FixedProbe, Probe, TrainedProbe};
+use probeact_sim_libero::perturb::{Manifest, Perturbation};
+use probeact_sim_libero::{
+    CameraConfig, DataPaths, Env, EnvConfig, Orientation, Preset, RgbImage, Suite,
+};
+
+use self::animation::GifWriter;
+use self::camera::Pinhole;
+use self::overlay::Marks;
+use super::demo::{SHIPPED_PROBE, SHIPPED_WEIGHTS};
+use super::eval_cmd::{arms, category_name, PolicyKind};
+use crate::benchmark::{
+    run_arm_observed, EpisodeRecord, EpisodeSpec, PerceptionSource, RunConfig, StepView,
+};
+use crate::episode::episode_seed;
+use crate::error::EvalError;
+use crate::intervention::{from_config, InterventionConfig, StepRecord};
+use crate::policy::bc::BcPolicy;
+use crate::policy::Policy;
+use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
+
+/// The camera the video shows.
+pub const CAMERA: &str = "agentview";
+/// Hundredths of a second per control step (20 Hz).
+const STEP_CS: u16 = 5;
+/// How long the last frame is held, hundredths of a second.
+const HOLD_CS: u16 = 200;
+
+/// Options of `video`.
+#[derive(Debug, Clone, Args)]
+pub struct VideoArgs {
+    /// The policy: `bc` (`--weights`) or `expert` (the scripted expert; no hidden states, so the oracle
+    /// perceives).
+    #[arg(long, value_enum, default_value = "bc")]
+    pub policy: PolicyKind,
+    /// BcPolicy weights.
+    #[arg(long, default_value = SHIPPED_WEIGHTS)]
+    pub weights: PathBuf,
+    /// Expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub expert_grasp_offset: Option<Vec<f64>>,
+    /// Feed the chain the simulator's true object positions instead of the probe.
+    #[arg(long)]
+    pub oracle: bool,
+    /// Probe file (default: the shipped probe; without it the oracle perceives, with a note).
+    #[arg(long, conflicts_with = "oracle")]
+    pub probe: Option<PathBuf>,
+    /// Hidden-state layer the probe reads.
+    #[arg(long, default_value_t = 1)]
+    pub probe_layer: usize,
+    /// Intervention config (TOML; `probeact config --defaults`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Suite (ignored with --manifest).
+    #[arg(long, default_value = "libero_spatial")]
+    pub suite: String,
+    /// Task index or name (ignored with --manifest).
+    #[arg(long, default_value = "0")]
+    pub task: String,
+    /// Init-state row (ignored with --manifest).
+    #[arg(long, default_value_t = 0)]
+    pub init: usize,
+    /// Episode seed (default: the protocol's `episode_seed(7, task, init)`; ignored with --manifest).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Perturbation as JSON (`{"category": "camera", ...}`) or `@FILE`; default the nominal scene.
+    #[arg(long, conflicts_with = "manifest")]
+    pub perturbation: Option<String>,
+    /// Take suite, task, init, seed and perturbation from this manifest's `--episode`.
+    #[arg(long, requires = "episode")]
+    pub manifest: Option<PathBuf>,
+    /// Manifest episode id.
+    #[arg(long, requires = "manifest")]
+    pub episode: Option<usize>,
+    /// The arm: `probeact` (the chain's actions executed) or `baseline` (the chain watches).
+    #[arg(long, default_value = "probeact")]
+    pub arm: String,
+    /// Output GIF.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Image size, pixels (square; 1..=480).
+    #[arg(long, default_value_t = 256)]
+    pub size: u32,
+    /// Render every k-th control step (the last state is always shown).
+    #[arg(long, default_value_t = 1)]
+    pub every: usize,
+    /// Policy actions at most (default: the suite's limit for `bc`, 450 for `expert`, as `demo`).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
+    /// Actions executed per policy query (default 1 as `eval`; 0 = the whole chunk).
+    #[arg(long, default_value_t = 1)]
+    pub actions_per_query: usize,
+    /// Render without multisampling (faster on software GL; the policy's own cameras too).
+    #[arg(long)]
+    pub fast_render: bool,
+    /// Show the image as OpenVLA-OFT's policy sees it (mirrored left-right) instead of upright.
+    #[arg(long)]
+    pub mirrored: bool,
+    /// GIF colour quantiser speed, 1 (best) … 30 (fastest).
+    #[arg(long, default_value_t = animation::DEFAULT_QUANT_SPEED)]
+    pub quant_speed: i32,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// What a run did.
+#[derive(Debug, Clone)]
+pub struct VideoSummary {
+    /// The episode's benchmark record.
+    pub record: EpisodeRecord,
+    /// Frames written.
+    pub frames: usize,
+    /// GIF width and height, pixels (the image plus the text strip).
+    pub size: (usize, usize),
+    /// Time spent rendering and drawing the frames.
+    pub render: Duration,
+    /// Time spent quantising and encoding them.
+    pub encode: Duration,
+    /// Wall time of the whole command.
+    pub wall: Duration,
+}
+
+/// The episode to show.
+#[derive(Debug)]
+struct Target {
+    suite: Suite,
+    task: String,
+    spec: EpisodeSpec,
+    perturbation: Perturbation,
+}
+
+fn cfg(field: &str, reason: impl Into<String>) -> EvalError {
+    EvalError::Config {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+fn target(args: &VideoArgs) -> Result<Target, EvalError> {
+    if let (Some(m), Some(id)) = (&args.manifest, args.episode) {
+        let manifest = Manifest::read_json(m)?;
+        let ep = manifest
+            .episodes
+            .iter()
+            .find(|e| e.id == id)
+            .ok_or_else(|| {
+                cfg(
+                    "--episode",
+                    format!(
+                        "{} has no episode {id} ({} episodes)",
+                        m.display(),
+                        manifest.episodes.len()
+                    ),
+                )
+            })?;
+        return Ok(Target {
+            suite: ep.suite,
+            task: ep.task.clone(),
+            spec: EpisodeSpec {
+                id,
+                init: ep.init_state,
+                seed: ep.seed,
+                category: category_name(ep.category),
+                level: ep.level,
+                split: manifest.config.split.clone(),
+            },
+            perturbation: ep.perturbation.clone(),
+        });
+    }
+    let perturbation = match &args.perturbation {
+        None => Perturbation::None,
+        Some(s) => {
+            let (text, from) = match s.strip_prefix('@') {
+                Some(file) => (
+                    std::fs::read_to_string(file).map_err(|source| EvalError::Io {
+                        path: file.into(),
+                        source,
+                    })?,
+                    file.to_string(),
+                ),
+                None => (s.clone(), "--perturbation".into()),
+            };
+            serde_json::from_str(&text).map_err(|e| EvalError::Format {
+                path: from.into(),
+                reason: format!("perturbation JSON ({{\"category\": \"camera\", ...}}): {e}"),
+            })?
+        }
+    };
+    Ok(Target {
+        suite: Suite::from_name(&args.suite)?,
+        task: args.task.clone(),
+        spec: EpisodeSpec {
+            id: 0,
+            init: args.init,
+            seed: 0, // filled in once the task's index is known
+            category: category_name(perturbation.category()),
+            level: 1,
+            split: "video".into(),
+        },
+        perturbation,
+    })
+}
+
+fn policy(args: &VideoArgs, oracle: bool) -> Result<(Box<dyn Policy>, Option<u32>), EvalError> {
+    Ok(match args.policy {
+        PolicyKind::Bc => {
+            if !args.weights.exists() {
+                return Err(cfg(
+                    "--weights",
+                    format!("{} does not exist (a clean checkout ships eval/weights/bc_spatial.safetensors)", args.weights.display()),
+                ));
+            }
+            let (mut p, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
+            let size = p.config().image_size as u32;
+            if oracle {
+                p.set_hidden_layers(Vec::new())?;
+            }
+            (Box::new(p), Some(size))
+        }
+        PolicyKind::Expert => {
+            let mut c = ExpertConfig::default();
+            if let Some(v) = &args.expert_grasp_offset {
+                let [x, y, z] = v.as_slice() else {
+                    return Err(cfg(
+                        "--expert-grasp-offset",
+                        format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
+                    ));
+                };
+                if !v.iter().all(|c| c.is_finite()) {
+                    return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
+                }
+                c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+            }
+            (Box::new(ScriptedExpert::new(c)), None)
+        }
+    })
+}
+
+/// One frame: `scene` (the camera image) with the marks projected through `cam` and `lines` in a strip below.
+#[must_use]
+pub fn compose(scene: &RgbImage, cam: &Pinhole, marks: &Marks<'_>, lines: &[String]) -> RgbImage {
+    let scale = overlay::font_scale(scene.width);
+    let mut img = overlay::with_strip(scene, scale);
+    overlay::draw_marks(&mut img, cam, marks);
+    overlay::strip_text(&mut img, scene.height, scale, lines);
+    img
+}
+
+/// The frame pipeline of one episode (the observer's state).
+struct Film {
+    cameras: probeact_sim_libero::Cameras,
+    size: usize,
+    orientation: Orientation,
+    gif: GifWriter,
+    every: usize,
+    last_event: Option<(usize, String)>,
+    last: Option<(usize, StepRecord, Vec<[f64; 3]>, [f64; 3])>,
+    error: Option<EvalError>,
+    render: Duration,
+    encode: Duration,
+}
+
+impl Film {
+    fn frame(
+        &mut self,
+        env: &mut Env,
+        step: usize,
+        marks: &Marks<'_>,
+        end: Option<&str>,
+        delay: u16,
+    ) -> Result<(), EvalError> {
+        let t = Instant::now();
+        let shot = env.render(&mut self.cameras)?.agentview;
+        let shot = env
+            .perturbation()
+            .agentview_image(shot, self.gif.frames() as u64)?;
+        let cam = Pinhole::of_camera(env.data(), CAMERA, self.size, self.size, self.orientation)?;
+        let lines = overlay::strip_lines(step, marks.record, self.last_event.clone(), end);
+        let img = compose(&shot, &cam, marks, &lines);
+        self.render += t.elapsed();
+        let t = Instant::now();
+        self.gif.push_delayed(&img, delay)?;
+        self.encode += t.elapsed();
+        Ok(())
+    }
+
+    fn observe(&mut self, env: &mut Env, v: StepView<'_>) {
+        if let Some(e) = &v.record.event {
+            self.last_event = Some((v.step, overlay::variant_name(e)));
+        }
+        self.last = Some((v.step, v.record.clone(), v.truth.to_vec(), v.before.eef_pos));
+        if self.error.is_some() || v.step % self.every != 0 {
+            return;
+        }
+        let marks = Marks {
+            record: v.record,
+            truth: v.truth,
+            ee: Some(v.before.eef_pos),
+        };
+        let delay = STEP_CS.saturating_mul(u16::try_from(self.every).unwrap_or(u16::MAX));
+        if let Err(e) = self.frame(env, v.step, &marks, None, delay) {
+            self.error = Some(e);
+        }
+    }
+}
+
+/// Runs the command: writes the GIF and returns the episode's record and the timings.
+pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
+    let t0 = Instant::now();
+    if args.every == 0 {
+        return Err(cfg("--every", "must be at least 1"));
+    }
+    let arm = match arms(std::slice::from_ref(&args.arm))?.as_slice() {
+        [a] => *a,
+        _ => return Err(cfg("--arm", "one arm: baseline or probeact")),
+    };
+    let expert = args.policy == PolicyKind::Expert;
+    let probe_path = args
+        .probe
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(SHIPPED_PROBE));
+    let oracle = args.oracle || expert || (args.probe.is_none() && !probe_path.exists());
+    if oracle && !args.oracle && !expert {
+        eprintln!(
+            "NOTE: no probe at {}; the chain's perception is the simulator oracle",
+            probe_path.display()
+        );
+    }
+    if expert && args.probe.is_some() {
+        return Err(cfg(
+            "--probe",
+            "the scripted expert has no hidden states: leave --probe out",
+        ));
+    }
+    let config = match &args.config {
+        Some(p) => InterventionConfig::load(p)?,
+        None => InterventionConfig::default(),
+    };
+    let mut target = target(args)?;
+    let (mut pol, policy_size) = policy(args, oracle)?;
+    let probe: Box<dyn Probe> = if oracle {
+        Box::new(FixedProbe::default())
+    } else {
+        Box::new(TrainedProbe::load(&probe_path, tch::Device::Cpu)?)
+    };
+    let mut chain = from_config(probe, &config, 1)?;
+    let preset = if args.fast_render {
+        Preset::Fast
+    } else {
+        Preset::Robosuite
+    };
+    let paths = DataPaths::from_env();
+    let mut env = Env::with_perturbation(
+        &paths,
+        target.suite,
+        &target.task,
+        EnvConfig::default(),
+        &target.perturbation,
+    )?;
+    if args.manifest.is_none() {
+        target.spec.seed = args
+            .seed
+            .unwrap_or_else(|| episode_seed(7, env.task.index, args.init));
+    }
+    if let Some(size) = policy_size {
+        env.enable_cameras(CameraConfig {
+            size,
+            preset,
+            ..CameraConfig::default()
+        })?;
+    }
+    let orientation = if args.mirrored {
+        Orientation::OpenVlaOft
+    } else {
+        Orientation::Upright
+    };
+    let cameras = env.cameras(CameraConfig {
+        size: args.size,
+        orientation,
+        preset,
+    })?;
+    let size = args.size as usize;
+    let strip = overlay::strip_height(overlay::font_scale(size));
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
+            path: dir.to_path_buf(),
+            source,
+        })?;
+    }
+    let gif = GifWriter::create(&args.out, size, size + strip, STEP_CS, args.quant_speed)?;
+    let max_steps = args.max_steps.or(expert.then_some(450));
+    let run = RunConfig {
+        max_steps,
+        actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
+        probe_layer: args.probe_layer,
+        perception: if oracle {
+            PerceptionSource::Oracle
+        } else {
+            PerceptionSource::Probe
+        },
+        privileged_flush_target: true,
+    };
+    let mut film = Film {
+        cameras,
+        size,
+        orientation,
+        gif,
+        every: args.every,
+        last_event: None,
+        last: None,
+        error: None,
+        render: Duration::ZERO,
+        encode: Duration::ZERO,
+    };
+    let bar = super::progress(
+        max_steps.unwrap_or_else(|| target.suite.max_steps()),
+        "steps",
+        args.quiet,
+    );
+    let record = run_arm_observed(
+        &mut env,
+        pol.as_mut(),
+        &mut chain,
+        &target.spec,
+        arm,
+        &run,
+        &mut |env, v| {
+            film.observe(env, v);
+            bar.inc(1);
+        },
+    );
+    bar.finish_and_clear();
+    if let Some(e) = film.error.take() {
+        return Err(e);
+    }
+    if let Some((step, rec, truth, ee)) = film.last.take() {
+        let outcome = match (&record.error, record.success) {
+            (Some(_), _) => "ERROR",
+            (None, true) => "SUCCESS",
+            (None, false) => "FAIL",
+        };
+        let marks = Marks {
+            record: &rec,
+            truth: &truth,
+            ee: Some(ee),
+        };
+        film.frame(&mut env, step, &marks, Some(outcome), HOLD_CS)?;
+    }
+    let frames = film.gif.finish()?;
+    let summary = VideoSummary {
+        record,
+        frames,
+        size: (size, size + strip),
+        render: film.render,
+        encode: film.encode,
+        wall: t0.elapsed(),
+    };
+    print!("{}", report(&summary, &args.out));
+    Ok(summary)
+}
+
+/// The lines printed at the end.
+#[must_use]
+pub fn report(s: &VideoSummary, out: &Path) -> String {
+    let r = &s.record;
+    let mut t = format!(
+        "{} frames ({}×{}) -> {}\n{} {} init {} seed {} ({}), {} arm: {} in {} steps, {} events, {} zones{}\n",
+        s.frames,
+        s.size.0,
+        s.size.1,
+        out.display(),
+        r.suite,
+        r.task,
+        r.init,
+        r.seed,
+        r.category,
+        r.arm.name(),
+        if r.success { "success" } else { "failure" },
+        r.steps,
+        r.events.len(),
+        r.intervention.zones_added,
+        r.error.as_ref().map(|e| format!(" (error: {e})")).unwrap_or_default(),
+    );
+    let per = |d: Duration| d.as_secs_f64() * 1e3 / s.frames.max(1) as f64;
+    t += &format!(
+        "wall {:.1} s: episode {:.1} s (frames included), per frame {:.1} ms each rendering + drawing, {:.1} ms encoding\n",
+        s.wall.as_secs_f64(),
+        r.wall_s,
+        per(s.render),
+        per(s.encode)
+    );
+    t
+}
+
+#[cfg(test)]
+mod tests;

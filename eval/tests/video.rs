@@ -1,0 +1,132 @@
+//! `probeact video` end to end at toy scale: the scripted expert (oracle perception), a few steps, 64×64
+//! images without multisampling. The GIF must decode with one frame per rendered step plus the held last
+//! frame, and the episode must be the benchmark's own (the same record as `run_arm`, bit for bit).
+
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use std::path::PathBuf;
+
+use nalgebra::Vector3;
+use probeact_eval::benchmark::{run_arm, Arm, EpisodeSpec, PerceptionSource, RunConfig};
+use probeact_eval::cli::eval_cmd::PolicyKind;
+use probeact_eval::cli::video::{animation, overlay, run, VideoArgs};
+use probeact_eval::episode::episode_seed;
+use probeact_eval::intervention::{from_config, InterventionConfig};
+use probeact_eval::policy::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
+use probeact_probe::FixedProbe;
+use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};
+
+const STEPS: usize = 8;
+const INIT: usize = 15;
+
+fn args(out: PathBuf, every: usize) -> VideoArgs {
+    VideoArgs {
+        policy: PolicyKind::Expert,
+        weights: PathBuf::from("unused"),
+        expert_grasp_offset: Some(vec![0.06, 0.0, 0.0]),
+        oracle: false,
+        probe: None,
+        probe_layer: 1,
+        config: None,
+        suite: "libero_spatial".into(),
+        task: "0".into(),
+        init: INIT,
+        seed: None,
+        perturbation: None,
+        manifest: None,
+        episode: None,
+        arm: "probeact".into(),
+        out,
+        size: 64,
+        every,
+        max_steps: Some(STEPS),
+        actions_per_query: 1,
+        fast_render: true,
+        mirrored: false,
+        quant_speed: 10,
+        quiet: true,
+    }
+}
+
+fn tmp(name: &str) -> PathBuf {
+    std::env::temp_dir().join(format!("probeact-video-it-{}-{name}", std::process::id()))
+}
+
+#[test]
+fn a_short_expert_episode_becomes_a_gif_of_the_benchmarks_own_episode() {
+    let out = tmp("every1.gif");
+    let s = run(&args(out.clone(), 1)).unwrap();
+    let gif = animation::decode(&out).unwrap();
+    let _ = std::fs::remove_file(&out);
+    let strip = overlay::strip_height(1);
+    assert_eq!((gif.width, gif.height), (64, 64 + strip));
+    assert_eq!(s.size, (64, 64 + strip));
+    // One frame per step, then the final state held for 2 s.
+    assert_eq!(gif.frames.len(), STEPS + 1);
+    assert_eq!(s.frames, STEPS + 1);
+    let mut delays = vec![5u16; STEPS];
+    delays.push(200);
+    assert_eq!(gif.delays, delays);
+    // The strip carries text: bright pixels on the dark band.
+    let last = gif.frames.last().unwrap();
+    let bright = (64 * 64..64 * (64 + strip))
+        .filter(|i| last[i * 4] > 180 && last[i * 4 + 1] > 180)
+        .count();
+    assert!(bright > 30, "{bright} text pixels in the strip");
+
+    // The same episode through the benchmark's run_arm, no video: the same record, bit for bit.
+    let mut env = Env::new(
+        &DataPaths::from_env(),
+        Suite::Spatial,
+        "0",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let mut chain = from_config(FixedProbe::default(), &InterventionConfig::default(), 1).unwrap();
+    let mut expert = ScriptedExpert::new(ExpertConfig {
+        fault: Some(ExpertFault::GraspOffset(Vector3::new(0.06, 0.0, 0.0))),
+        ..ExpertConfig::default()
+    });
+    let spec = EpisodeSpec {
+        id: 0,
+        init: INIT,
+        seed: episode_seed(7, 0, INIT),
+        category: "none".into(),
+        level: 1,
+        split: "video".into(),
+    };
+    let run_config = RunConfig {
+        max_steps: Some(STEPS),
+        perception: PerceptionSource::Oracle,
+        ..RunConfig::default()
+    };
+    let plain = run_arm(
+        &mut env,
+        &mut expert,
+        &mut chain,
+        &spec,
+        Arm::Probeact,
+        &run_config,
+    );
+    let r = &s.record;
+    assert!(r.error.is_none(), "{:?}", r.error);
+    assert_eq!((r.steps, r.seed, r.arm), (STEPS, plain.seed, Arm::Probeact));
+    assert_eq!(r.events, plain.events);
+    assert_eq!(
+        r.final_eef.map(|p| p.map(f64::to_bits)),
+        plain.final_eef.map(|p| p.map(f64::to_bits))
+    );
+}
+
+#[test]
+fn every_kth_step_is_rendered_and_shown_k_times_as_long() {
+    let out = tmp("every3.gif");
+    let s = run(&args(out.clone(), 3)).unwrap();
+    let gif = animation::decode(&out).unwrap();
+    let _ = std::fs::remove_file(&out);
+    // Steps 0, 3 and 6 of 8, then the final state.
+    assert_eq!(gif.delays, vec![15, 15, 15, 200]);
+    assert_eq!(s.frames, 4);
+    // Frames differ: the arm moves and the strip's step counter changes.
+    assert_ne!(gif.frames[0], gif.frames[1]);
+}
