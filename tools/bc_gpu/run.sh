@@ -1,6 +1,13 @@
 #!/bin/bash
-# Device run: collect demonstrations, train BcPolicy on CUDA, evaluate it; everything under $OUT comes back.
-# Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, EVAL_S (0 skips), JOBS, BATCH, LR, TRAIN_CFG.
+# Device run, in two stages; everything under $OUT comes back (at most 8 files).
+#   STAGE=train: collect demonstrations (one process per task), merge, train BcPolicy on CUDA, bc-eval.
+#   STAGE=bench: probe data (one process per shard) from the weights in .bcdev/bc.safetensors, the Table 5
+#                sweep, then the default benchmark (one process per shard) with the best probe, merged, reported.
+# One process per simulator, never threads: NVIDIA's EGL display is one per process, and a renderer dropped
+# in one thread (glutin terminates the display on drop) breaks the contexts of the others (seen as
+# `OpenGL error 0x502 in mjr_makeContext` with collect-demos --jobs 15).
+# Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, EVAL_S, EVAL_INITS, BATCH, LR, TRAIN_CFG,
+#   P (processes), PROBE_S, PROBE_INITS, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, BENCH_S.
 # Run from the repo root on the device machine with carry [".bcdev", ".gl"]; see tools/bc_gpu/README.md.
 set -u
 T0=$(date +%s)
@@ -13,49 +20,77 @@ mkdir -p /tmp/deps && tar xzf .bcdev/deps.tar.gz -C /tmp/deps
 TORCH=$(python3 -c "import torch,os;print(os.path.dirname(torch.__file__))")
 export LD_LIBRARY_PATH=$TORCH/lib:$PWD/.bcdev:${LD_LIBRARY_PATH:-}
 export LD_PRELOAD=$TORCH/lib/libtorch_cuda.so
-export PROBEACT_DEPS=/tmp/deps MUJOCO_GL=egl
+export PROBEACT_DEPS=/tmp/deps MUJOCO_GL=egl OMP_NUM_THREADS=1
 V=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 [ -f $V ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$V
 B=$PWD/.bcdev/probeact
+S=${SUITE:-libero_spatial}
+P=${P:-15}
 nvidia-smi -L; nproc; free -g | head -2
-el "setup done"
-smoke() { timeout 60 $B collect-demos --suite ${SUITE:-libero_spatial} --tasks 0 --demos 1 --max-steps 3 --attempts 1 --out /tmp/smoke$1 --quiet; }
-if ! smoke 1; then
-  echo "smoke failed; ldd:"; ldd $B | grep -i "not found"; ls /usr/local/nvidia/share/glvnd/egl_vendor.d/ 2>&1
-  unset __EGL_VENDOR_LIBRARY_FILENAMES; smoke 2 || { export EGL_PLATFORM=surfaceless; smoke 3 || exit 1; }
-fi
-el "smoke ok"
-J=${JOBS:-15}
-timeout ${COLLECT_S:-120} $B collect-demos --suite ${SUITE:-libero_spatial} --demos ${DEMOS:-100} --jobs $J --out /tmp/demos --quiet
-el "collect rc=$? episodes=$(wc -l < /tmp/demos/episodes.jsonl) bytes=$(du -sb /tmp/demos | cut -f1)"
-# (demos.json / episodes.jsonl stay on the machine: the device returns at most 8 files)
-[ -s /tmp/demos/episodes.jsonl ] || exit 1
-$B train-policy --data /tmp/demos --out "$OUT/bc.safetensors" --checkpoint /tmp/bc.ckpt --device cuda --f16 \
-  --time-budget-s ${TRAIN_S:-180} --batch-size ${BATCH:-256} --lr ${LR:-5e-4} --log-every 250 --checkpoint-every 0 \
-  ${TRAIN_CFG:+--train-config $TRAIN_CFG}
-el "train rc=$?"
-[ -f "$OUT/bc.safetensors" ] || exit 1
-[ "${EVAL_S:-100}" != 0 ] && timeout ${EVAL_S:-100} $B bc-eval --weights "$OUT/bc.safetensors" --suite ${SUITE:-libero_spatial} --jobs 16 \
-  --out "$OUT/eval.jsonl" --quiet
-el "eval rc=$?"
-# Probe stage (PROBE_S > 0): BcPolicy rollouts with every layer's pooled hidden states, the Table 5 sweep on
-# CUDA, and the best (layer, pooling) probe as probe.safetensors. Sized to fit the 16 MiB per-file limit.
-if [ "${PROBE_S:-0}" != 0 ]; then
-  timeout ${PROBE_S} $B collect-probe-data --weights "$OUT/bc.safetensors" --suite ${SUITE:-libero_spatial} \
-    --inits 0..50 --jobs $J --out /tmp/pdata --max-steps ${PROBE_STEPS:-160} --quiet
-  el "probe data rc=$? $(du -sh /tmp/pdata | cut -f1)"
-  timeout ${SWEEP_S:-150} $B train-probe --data /tmp/pdata --sweep --out-dir /tmp/sweep --device cuda \
-    --epochs ${PROBE_EPOCHS:-40} --pca ${PROBE_PCA:-256} --hidden ${PROBE_HIDDEN:-512,256} --quiet
+el "setup done ($("$B" --version))"
+# Runs "$@" once per shard i/P in the background with {} replaced by i, logs to /tmp/log-<name>-i; waits.
+shards() {
+  local name=$1 limit=$2; shift 2
+  for i in $(seq 0 $((P - 1))); do
+    timeout "$limit" "${@//\{\}/$i}" > "/tmp/log-$name-$i" 2>&1 &
+  done
+  wait
+  tail -n 2 /tmp/log-$name-* | grep -v '^$' | head -n 40
+}
+
+if [ "${STAGE:-train}" = train ]; then
+  for t in $(seq 0 9); do
+    timeout "${COLLECT_S:-190}" "$B" collect-demos --suite "$S" --tasks "$t" --demos "${DEMOS:-50}" \
+      --out "/tmp/demos/t$t" --quiet > "/tmp/log-collect-$t" 2>&1 &
+  done
+  wait
+  el "collect: $(cat /tmp/demos/t*/episodes.jsonl | wc -l) demonstrations"
+  "$B" merge-demos --out /tmp/demos/all /tmp/demos/t[0-9]
+  el "merge rc=$? $(du -sh /tmp/demos/all | cut -f1)"
+  [ -s /tmp/demos/all/episodes.jsonl ] || exit 1
+  "$B" train-policy --data /tmp/demos/all --out "$OUT/bc.safetensors" --checkpoint /tmp/bc.ckpt --device cuda \
+    --f16 --time-budget-s "${TRAIN_S:-230}" --batch-size "${BATCH:-256}" --lr "${LR:-5e-4}" --log-every 250 \
+    --checkpoint-every 0 ${TRAIN_CFG:+--train-config $TRAIN_CFG}
+  el "train rc=$?"
+  [ -f "$OUT/bc.safetensors" ] || exit 1
+  cp /tmp/demos/all/episodes.jsonl "$OUT/episodes.jsonl"
+  # Held-out init states (bc-eval's default split), one process per task.
+  for t in $(seq 0 9); do
+    timeout "${EVAL_S:-100}" "$B" bc-eval --weights "$OUT/bc.safetensors" --suite "$S" --tasks "$t" \
+      --inits "${EVAL_INITS:-0..6}" --out "/tmp/eval-$t.jsonl" --quiet > "/tmp/log-eval-$t" 2>&1 &
+  done
+  wait
+  cat /tmp/eval-*.jsonl > "$OUT/eval.jsonl"
+  el "bc-eval: $(grep -c '"success":true' "$OUT/eval.jsonl") / $(wc -l < "$OUT/eval.jsonl") successes"
+else
+  W=.bcdev/bc.safetensors
+  mkdir -p /tmp/pdata
+  shards probe "${PROBE_S:-140}" "$B" collect-probe-data --weights "$W" --suite "$S" --perturbed \
+    --inits "${PROBE_INITS:-25..40}" --max-steps "${PROBE_STEPS:-160}" --shard "{}/$P" --out /tmp/pdata --quiet
+  el "probe data: $(ls /tmp/pdata/*.pafr | wc -l) shard files, $(du -sh /tmp/pdata | cut -f1)"
+  timeout "${SWEEP_S:-150}" "$B" train-probe --data /tmp/pdata --sweep --out-dir /tmp/sweep --device cuda \
+    --epochs "${PROBE_EPOCHS:-40}" --pca "${PROBE_PCA:-256}" --hidden "${PROBE_HIDDEN:-512,256}" --quiet
   el "sweep rc=$?"
   cp /tmp/sweep/table5.csv /tmp/sweep/table5.md "$OUT/" 2>/dev/null
-  BEST=$(python3 - <<'PY'
+  read -r BEST LAYER < <(python3 - <<'PY'
 import csv
 rows = [r for r in csv.DictReader(open("/tmp/sweep/table5.csv")) if (r.get("r_squared") or "").strip()]
 best = max(rows, key=lambda r: float(r["r_squared"]))
-print(best["file"])
+print(best["file"], best["layer"])
 PY
 )
-  el "best probe: $BEST"; cp "/tmp/sweep/$BEST" "$OUT/probe.safetensors" && cp "/tmp/sweep/$BEST".json "$OUT/" 2>/dev/null
+  el "best probe: $BEST (layer $LAYER)"
+  cp "/tmp/sweep/$BEST" "$OUT/probe.safetensors"
+  "$B" manifest --out /tmp/manifest.json
+  mkdir -p /tmp/bench
+  shards bench "${BENCH_S:-240}" "$B" eval --manifest /tmp/manifest.json --weights "$W" \
+    --probe "$OUT/probe.safetensors" --probe-layer "$LAYER" --shard "{}/$P" --out "/tmp/bench/r{}.jsonl" \
+    --trace /tmp/bench/traces --quiet
+  "$B" merge --manifest /tmp/manifest.json --out "$OUT/results.jsonl" --allow-missing --results /tmp/bench/r*.jsonl
+  el "bench merge rc=$? $(wc -l < "$OUT/results.jsonl") records"
+  "$B" report --results "$OUT/results.jsonl" --out /tmp/report --table5 /tmp/sweep/table5.csv
+  cp /tmp/report/report.md "$OUT/"; cp /tmp/manifest.json "$OUT/"
+  tar czf "$OUT/traces.tgz" -C /tmp/bench traces
 fi
 rm -f "$OUT"/*.ckpt
 ls -la "$OUT"

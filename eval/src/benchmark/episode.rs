@@ -13,7 +13,7 @@ use probeact_sim_libero::Env;
 use probeact_tracker::Tracker;
 use serde::{Deserialize, Serialize};
 
-use super::record::{Arm, EpisodeRecord, FirstClose, PerceptionSource};
+use super::record::{Arm, EpisodeRecord, FirstClose, PerceptionSource, ID_SWITCH_RADIUS};
 use super::truth::{AttemptScorer, Interests};
 use crate::error::EvalError;
 use crate::intervention::{CommandKind, Intervention, Perception, StepInput, StepRecord};
@@ -187,6 +187,9 @@ where
     chain.reset(rec.subtasks.max(interests.len()));
     let (mut chain_ns, mut policy_ns, mut chain_steps) = (0u128, 0u128, 0u64);
     let (mut probe_err_sum, mut probe_err_n) = (0.0, 0usize);
+    // The pick object's track id so far (reset per subtask: the next pick is another object).
+    let mut pick_track: Option<u64> = None;
+    let mut pick_subtask = 0usize;
     'episode: while rec.steps < max_steps {
         let t = Instant::now();
         let out = {
@@ -213,6 +216,10 @@ where
         for (k, a) in out.actions.iter().take(n).enumerate() {
             let obs = &last.observation;
             let subtask = chain.subtask();
+            if subtask != pick_subtask {
+                pick_subtask = subtask;
+                pick_track = None;
+            }
             let pick = interests.pick(obs, subtask.min(interests.len().saturating_sub(1)));
             let perception = match (k, config.perception) {
                 (0, PerceptionSource::Probe) => match out.hidden.get(config.probe_layer) {
@@ -280,6 +287,22 @@ where
                     let c = [z.center.x, z.center.y, z.center.z];
                     let d = pick.map(|p| (z.center - p).norm());
                     rec.zones.push((c, d));
+                }
+            }
+            if let Some(p) = pick {
+                let now = step
+                    .tracks
+                    .iter()
+                    .filter(|t| t.2)
+                    .map(|t| (t.0, (Point3::from(t.1) - p).norm()))
+                    .filter(|t| t.1 <= ID_SWITCH_RADIUS)
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .map(|t| t.0);
+                if let Some(id) = now {
+                    if pick_track.is_some_and(|prev| prev != id) {
+                        rec.id_switches += 1;
+                    }
+                    pick_track = Some(id);
                 }
             }
             if let Some(ev) = step.event {

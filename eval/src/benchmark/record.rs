@@ -139,6 +139,11 @@ pub struct EpisodeRecord {
     pub attempts: Vec<GraspAttempt>,
     /// Centres of every zone created, and each one's distance to the true pick object then, metres.
     pub zones: Vec<([f64; 3], Option<f64>)>,
+    /// Tracker identity switches on the pick object: steps where the seen track nearest the true pick object
+    /// (within [`ID_SWITCH_RADIUS`]) had another id than the last such track (0 in records written before
+    /// this field existed).
+    #[serde(default)]
+    pub id_switches: usize,
     /// How much the chain changed.
     pub intervention: InterventionStats,
     /// End-effector position after the last step, metres: a fingerprint of the whole trajectory (two runs
@@ -151,6 +156,10 @@ pub struct EpisodeRecord {
     /// Mean wall time of one policy query, microseconds.
     pub policy_us: f64,
 }
+
+/// A seen track within this distance of the true pick object is taken to be it, metres (the state machine's
+/// default ρ_enter: farther, the chain would not grasp-target it anyway).
+pub const ID_SWITCH_RADIUS: f64 = 0.10;
 
 impl EpisodeRecord {
     /// The key that pairs the two arms and detects duplicates: (manifest id, arm).
@@ -190,6 +199,7 @@ impl EpisodeRecord {
             probe_error_mean: None,
             attempts: Vec::new(),
             zones: Vec::new(),
+            id_switches: 0,
             intervention: InterventionStats::default(),
             final_eef: None,
             wall_s: 0.0,

@@ -133,6 +133,7 @@ mod tests {
             probe_error_mean: None,
             attempts: Vec::new(),
             zones: Vec::new(),
+            id_switches: 0,
             intervention: InterventionStats::default(),
             final_eef: None,
             wall_s: 0.1,

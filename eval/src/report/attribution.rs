@@ -5,14 +5,15 @@
 //! |---|---|
 //! | never closed | `first_close` is `None`: the policy never closed the gripper near a known pick object, so no link of the chain was exercised |
 //! | probe wrong | at the first close the nearest probe detection is farther than ρ_enter (default 0.10 m, the state machine's entry radius) from the true pick object, or there was no detection at all |
+//! | tracker switched | the tracker changed the identity of the pick object's track at least once (`id_switches`, counted by `run_arm` against the true pick object) |
 //! | missed failure | an attempt the simulator calls empty (`ee_lifted && !lifted`) was not reported empty |
 //! | false fire | an attempt where the object came along (`lifted`) was reported empty |
 //! | no zone | the state machine reported a failure (empty grasp or drop event) but no zone was ever created |
 //! | zone misplaced | a zone centre was within r_safe (default 0.05 m) of the true pick object when created: it fences off the target (a zone whose distance is unknown, no pick object then, is not judged) |
 //! | policy (not addressed) | none of the above: the chain did what it should; the policy failed for a reason the method does not address |
 //!
-//! The order follows the chain (perception, detection, escalation, filter). A tracker identity switch is
-//! not in the record, so it cannot be told apart here; such failures land in a later link.
+//! The order follows the chain (perception, tracking, detection, escalation, filter). Records written
+//! before `id_switches` existed read 0 switches, so their tracker failures land in a later link.
 
 use serde::{Deserialize, Serialize};
 
@@ -60,9 +61,10 @@ impl AttributionConfig {
 }
 
 /// The links, in rule order.
-pub const LINKS: [&str; 7] = [
+pub const LINKS: [&str; 8] = [
     "never closed",
     "probe wrong",
+    "tracker switched",
     "missed failure",
     "false fire",
     "no zone",
@@ -79,27 +81,30 @@ pub fn attribute(r: &EpisodeRecord, cfg: &AttributionConfig) -> &'static str {
     if fc.probe_error.is_none_or(|e| e > cfg.rho_enter) {
         return LINKS[1];
     }
+    if r.id_switches > 0 {
+        return LINKS[2];
+    }
     if r.attempts
         .iter()
         .any(|a| truth(a) == Truth::Empty && !a.detected_empty)
     {
-        return LINKS[2];
+        return LINKS[3];
     }
     if r.attempts
         .iter()
         .any(|a| truth(a) == Truth::Grasp && a.detected_empty)
     {
-        return LINKS[3];
+        return LINKS[4];
     }
     let detected =
         r.events.iter().any(|(_, e)| e.is_failure()) || r.attempts.iter().any(|a| a.detected_empty);
     if detected && r.zones.is_empty() {
-        return LINKS[4];
-    }
-    if r.zones.iter().any(|z| z.1.is_some_and(|d| d < cfg.r_safe)) {
         return LINKS[5];
     }
-    LINKS[6]
+    if r.zones.iter().any(|z| z.1.is_some_and(|d| d < cfg.r_safe)) {
+        return LINKS[6];
+    }
+    LINKS[7]
 }
 
 /// The attribution table (counts per link) and the per-episode list (CSV).
@@ -148,11 +153,11 @@ pub fn attribution_tables(paired: &Paired<'_>, cfg: &AttributionConfig) -> (Tabl
     }
     t.note(format!(
         "{} ProbeAct failures (non-errored). Rules in order, first match wins: never closed (no first close); \
-         probe wrong (probe error at the first close > ρ_enter = {:.2} m, or no detection); missed failure \
+         probe wrong (probe error at the first close > ρ_enter = {:.2} m, or no detection); tracker switched \
+         (the pick object's track changed identity); missed failure \
          (a truth-empty attempt not reported); false fire (a truth-lifted attempt reported empty); no zone \
          (a failure reported, no zone created); zone misplaced (a zone within r_safe = {:.2} m of the true \
-         pick object); else policy (not addressed). Tracker identity switches are not recorded and cannot be \
-         attributed.",
+         pick object); else policy (not addressed).",
         failures.len(),
         cfg.rho_enter,
         cfg.r_safe

@@ -38,6 +38,7 @@ pub(super) fn synthetic(id: usize, arm: Arm, category: &str, success: bool) -> E
         probe_error_mean: None,
         attempts: Vec::new(),
         zones: Vec::new(),
+        id_switches: 0,
         intervention: InterventionStats::default(),
         final_eef: None,
         wall_s: 1.0,
@@ -220,7 +221,22 @@ fn synthetic_attribution_follows_the_rules_in_order() {
         attribute(r, &cfg)
     };
     let got: Vec<&str> = (20..27).map(link).collect();
-    assert_eq!(got, LINKS);
+    let want: Vec<&str> = LINKS
+        .iter()
+        .copied()
+        .filter(|l| *l != "tracker switched")
+        .collect();
+    assert_eq!(got, want);
+    // An identity switch on the pick object comes after the probe and before detection: the missed failure
+    // of id 22 with one switch is the tracker's.
+    let mut switched = recs
+        .iter()
+        .find(|r| r.id == 22 && r.arm == Arm::Probeact)
+        .unwrap()
+        .clone();
+    assert_eq!(attribute(&switched, &cfg), "missed failure");
+    switched.id_switches = 1;
+    assert_eq!(attribute(&switched, &cfg), "tracker switched");
     // Rule order: id 21 is also undetermined-and-reported, but the probe rule comes first; at ρ_enter = 0.25
     // the probe passes and, with nothing else wrong and no zone, it is "no zone" (a failure was reported).
     let r21 = recs
@@ -241,7 +257,8 @@ fn synthetic_attribution_follows_the_rules_in_order() {
     let (t, eps) = attribution_tables(&paired, &cfg);
     // Failures: camera 1, 5 (no close) and nominal 20–26 = 9; never closed 3, of which broken 1 (id 1).
     assert_eq!(t.rows[0], ["never closed", "3", "33.3", "1"]);
-    assert_eq!(t.rows[6], ["policy (not addressed)", "1", "11.1", "1"]);
+    assert_eq!(t.rows[7], ["policy (not addressed)", "1", "11.1", "1"]);
+    assert_eq!(t.rows[2], ["tracker switched", "0", "0.0", "0"]);
     assert_eq!(eps.rows.len(), 9);
     assert!(AttributionConfig {
         rho_enter: f64::NAN,
