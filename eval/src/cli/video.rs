@@ -27,33 +27,29 @@
 
 pub mod animation;
 pub mod camera;
+mod film;
 pub mod overlay;
+mod setup;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use clap::Args;
-use nalgebra::Vector3;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
-use probeact_sim_libero::perturb::{Manifest, Perturbation};
-use probeact_sim_libero::{
-    CameraConfig, DataPaths, Env, EnvConfig, Orientation, Preset, RgbImage, Suite,
-};
+use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Orientation, Preset};
 
 use self::animation::GifWriter;
-use self::camera::Pinhole;
+use self::film::Film;
 use self::overlay::Marks;
+use self::setup::{cfg, policy, target};
 use super::demo::{SHIPPED_PROBE, SHIPPED_WEIGHTS};
-use super::eval_cmd::{arms, category_name, PolicyKind};
-use crate::benchmark::{
-    run_arm_observed, EpisodeRecord, EpisodeSpec, PerceptionSource, RunConfig, StepView,
-};
+use super::eval_cmd::{arms, PolicyKind};
+use crate::benchmark::{run_arm_observed, EpisodeRecord, PerceptionSource, RunConfig};
 use crate::episode::episode_seed;
 use crate::error::EvalError;
-use crate::intervention::{from_config, InterventionConfig, StepRecord};
-use crate::policy::bc::BcPolicy;
-use crate::policy::Policy;
-use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
+use crate::intervention::{from_config, InterventionConfig};
+
+pub use self::film::compose;
 
 /// The camera the video shows.
 pub const CAMERA: &str = "agentview";
@@ -155,190 +151,6 @@ pub struct VideoSummary {
     pub encode: Duration,
     /// Wall time of the whole command.
     pub wall: Duration,
-}
-
-/// The episode to show.
-#[derive(Debug)]
-struct Target {
-    suite: Suite,
-    task: String,
-    spec: EpisodeSpec,
-    perturbation: Perturbation,
-}
-
-fn cfg(field: &str, reason: impl Into<String>) -> EvalError {
-    EvalError::Config {
-        field: field.into(),
-        reason: reason.into(),
-    }
-}
-
-fn target(args: &VideoArgs) -> Result<Target, EvalError> {
-    if let (Some(m), Some(id)) = (&args.manifest, args.episode) {
-        let manifest = Manifest::read_json(m)?;
-        let ep = manifest
-            .episodes
-            .iter()
-            .find(|e| e.id == id)
-            .ok_or_else(|| {
-                cfg(
-                    "--episode",
-                    format!(
-                        "{} has no episode {id} ({} episodes)",
-                        m.display(),
-                        manifest.episodes.len()
-                    ),
-                )
-            })?;
-        return Ok(Target {
-            suite: ep.suite,
-            task: ep.task.clone(),
-            spec: EpisodeSpec {
-                id,
-                init: ep.init_state,
-                seed: ep.seed,
-                category: category_name(ep.category),
-                level: ep.level,
-                split: manifest.config.split.clone(),
-            },
-            perturbation: ep.perturbation.clone(),
-        });
-    }
-    let perturbation = match &args.perturbation {
-        None => Perturbation::None,
-        Some(s) => {
-            let (text, from) = match s.strip_prefix('@') {
-                Some(file) => (
-                    std::fs::read_to_string(file).map_err(|source| EvalError::Io {
-                        path: file.into(),
-                        source,
-                    })?,
-                    file.to_string(),
-                ),
-                None => (s.clone(), "--perturbation".into()),
-            };
-            serde_json::from_str(&text).map_err(|e| EvalError::Format {
-                path: from.into(),
-                reason: format!("perturbation JSON ({{\"category\": \"camera\", ...}}): {e}"),
-            })?
-        }
-    };
-    Ok(Target {
-        suite: Suite::from_name(&args.suite)?,
-        task: args.task.clone(),
-        spec: EpisodeSpec {
-            id: 0,
-            init: args.init,
-            seed: 0, // filled in once the task's index is known
-            category: category_name(perturbation.category()),
-            level: 1,
-            split: "video".into(),
-        },
-        perturbation,
-    })
-}
-
-fn policy(args: &VideoArgs, oracle: bool) -> Result<(Box<dyn Policy>, Option<u32>), EvalError> {
-    Ok(match args.policy {
-        PolicyKind::Bc => {
-            if !args.weights.exists() {
-                return Err(cfg(
-                    "--weights",
-                    format!("{} does not exist (a clean checkout ships eval/weights/bc_spatial.safetensors)", args.weights.display()),
-                ));
-            }
-            let (mut p, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
-            let size = p.config().image_size as u32;
-            if oracle {
-                p.set_hidden_layers(Vec::new())?;
-            }
-            (Box::new(p), Some(size))
-        }
-        PolicyKind::Expert => {
-            let mut c = ExpertConfig::default();
-            if let Some(v) = &args.expert_grasp_offset {
-                let [x, y, z] = v.as_slice() else {
-                    return Err(cfg(
-                        "--expert-grasp-offset",
-                        format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
-                    ));
-                };
-                if !v.iter().all(|c| c.is_finite()) {
-                    return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
-                }
-                c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
-            }
-            (Box::new(ScriptedExpert::new(c)), None)
-        }
-    })
-}
-
-/// One frame: `scene` (the camera image) with the marks projected through `cam` and `lines` in a strip below.
-#[must_use]
-pub fn compose(scene: &RgbImage, cam: &Pinhole, marks: &Marks<'_>, lines: &[String]) -> RgbImage {
-    let scale = overlay::font_scale(scene.width);
-    let mut img = overlay::with_strip(scene, scale);
-    overlay::draw_marks(&mut img, cam, marks);
-    overlay::strip_text(&mut img, scene.height, scale, lines);
-    img
-}
-
-/// The frame pipeline of one episode (the observer's state).
-struct Film {
-    cameras: probeact_sim_libero::Cameras,
-    size: usize,
-    orientation: Orientation,
-    gif: GifWriter,
-    every: usize,
-    last_event: Option<(usize, String)>,
-    last: Option<(usize, StepRecord, Vec<[f64; 3]>, [f64; 3])>,
-    error: Option<EvalError>,
-    render: Duration,
-    encode: Duration,
-}
-
-impl Film {
-    fn frame(
-        &mut self,
-        env: &mut Env,
-        step: usize,
-        marks: &Marks<'_>,
-        end: Option<&str>,
-        delay: u16,
-    ) -> Result<(), EvalError> {
-        let t = Instant::now();
-        let shot = env.render(&mut self.cameras)?.agentview;
-        let shot = env
-            .perturbation()
-            .agentview_image(shot, self.gif.frames() as u64)?;
-        let cam = Pinhole::of_camera(env.data(), CAMERA, self.size, self.size, self.orientation)?;
-        let lines = overlay::strip_lines(step, marks.record, self.last_event.clone(), end);
-        let img = compose(&shot, &cam, marks, &lines);
-        self.render += t.elapsed();
-        let t = Instant::now();
-        self.gif.push_delayed(&img, delay)?;
-        self.encode += t.elapsed();
-        Ok(())
-    }
-
-    fn observe(&mut self, env: &mut Env, v: StepView<'_>) {
-        if let Some(e) = &v.record.event {
-            self.last_event = Some((v.step, overlay::variant_name(e)));
-        }
-        self.last = Some((v.step, v.record.clone(), v.truth.to_vec(), v.before.eef_pos));
-        if self.error.is_some() || v.step % self.every != 0 {
-            return;
-        }
-        let marks = Marks {
-            record: v.record,
-            truth: v.truth,
-            ee: Some(v.before.eef_pos),
-        };
-        let delay = STEP_CS.saturating_mul(u16::try_from(self.every).unwrap_or(u16::MAX));
-        if let Err(e) = self.frame(env, v.step, &marks, None, delay) {
-            self.error = Some(e);
-        }
-    }
 }
 
 /// Runs the command: writes the GIF and returns the episode's record and the timings.
@@ -470,18 +282,18 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     if let Some(e) = film.error.take() {
         return Err(e);
     }
-    if let Some((step, rec, truth, ee)) = film.last.take() {
+    if let Some(last) = film.last.take() {
         let outcome = match (&record.error, record.success) {
             (Some(_), _) => "ERROR",
             (None, true) => "SUCCESS",
             (None, false) => "FAIL",
         };
         let marks = Marks {
-            record: &rec,
-            truth: &truth,
-            ee: Some(ee),
+            record: &last.record,
+            truth: &last.truth,
+            ee: Some(last.ee),
         };
-        film.frame(&mut env, step, &marks, Some(outcome), HOLD_CS)?;
+        film.frame(&mut env, record.steps, &marks, Some(outcome), HOLD_CS)?;
     }
     let frames = film.gif.finish()?;
     let summary = VideoSummary {

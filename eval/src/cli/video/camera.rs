@@ -157,7 +157,7 @@ impl Pinhole {
     pub fn project(&self, p: &Point3<f64>) -> Option<[f64; 2]> {
         let c = self.to_camera(p);
         let depth = -c.z;
-        if !(depth > NEAR) || !c.x.is_finite() || !c.y.is_finite() {
+        if depth.is_nan() || depth <= NEAR || !c.x.is_finite() || !c.y.is_finite() {
             return None;
         }
         let f = self.focal_px();

@@ -1,9 +1,13 @@
 #![allow(clippy::unwrap_used)]
 
+use super::camera::Pinhole;
+use super::setup::target;
 use super::*;
 use clap::Parser;
 use mujoco_rs::prelude::*;
 use nalgebra::Point3;
+use probeact_sim_libero::perturb::Perturbation;
+use probeact_sim_libero::{RgbImage, Suite};
 
 /// Three flat-coloured spheres seen by an oblique `agentview` camera (headlight ambient only, so every
 /// sphere pixel is its pure colour; no multisampling, so none is blended with the black background).

@@ -1,0 +1,134 @@
+//! What `video` runs: the episode (flags, perturbation JSON or a manifest entry) and the policy.
+
+use nalgebra::Vector3;
+use probeact_sim_libero::perturb::{Manifest, Perturbation};
+use probeact_sim_libero::Suite;
+
+use super::VideoArgs;
+use crate::benchmark::EpisodeSpec;
+use crate::cli::eval_cmd::{category_name, PolicyKind};
+use crate::error::EvalError;
+use crate::policy::bc::BcPolicy;
+use crate::policy::Policy;
+use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
+
+/// The episode to show.
+#[derive(Debug)]
+pub(super) struct Target {
+    pub(super) suite: Suite,
+    pub(super) task: String,
+    pub(super) spec: EpisodeSpec,
+    pub(super) perturbation: Perturbation,
+}
+
+pub(super) fn cfg(field: &str, reason: impl Into<String>) -> EvalError {
+    EvalError::Config {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+/// The episode: a manifest's `--episode`, or the flags (the seed is set once the task index is known).
+pub(super) fn target(args: &VideoArgs) -> Result<Target, EvalError> {
+    if let (Some(m), Some(id)) = (&args.manifest, args.episode) {
+        let manifest = Manifest::read_json(m)?;
+        let ep = manifest
+            .episodes
+            .iter()
+            .find(|e| e.id == id)
+            .ok_or_else(|| {
+                cfg(
+                    "--episode",
+                    format!(
+                        "{} has no episode {id} ({} episodes)",
+                        m.display(),
+                        manifest.episodes.len()
+                    ),
+                )
+            })?;
+        return Ok(Target {
+            suite: ep.suite,
+            task: ep.task.clone(),
+            spec: EpisodeSpec {
+                id,
+                init: ep.init_state,
+                seed: ep.seed,
+                category: category_name(ep.category),
+                level: ep.level,
+                split: manifest.config.split.clone(),
+            },
+            perturbation: ep.perturbation.clone(),
+        });
+    }
+    let perturbation = match &args.perturbation {
+        None => Perturbation::None,
+        Some(s) => {
+            let (text, from) = match s.strip_prefix('@') {
+                Some(file) => (
+                    std::fs::read_to_string(file).map_err(|source| EvalError::Io {
+                        path: file.into(),
+                        source,
+                    })?,
+                    file.to_string(),
+                ),
+                None => (s.clone(), "--perturbation".into()),
+            };
+            serde_json::from_str(&text).map_err(|e| EvalError::Format {
+                path: from.into(),
+                reason: format!("perturbation JSON ({{\"category\": \"camera\", ...}}): {e}"),
+            })?
+        }
+    };
+    Ok(Target {
+        suite: Suite::from_name(&args.suite)?,
+        task: args.task.clone(),
+        spec: EpisodeSpec {
+            id: 0,
+            init: args.init,
+            seed: 0, // filled in once the task's index is known
+            category: category_name(perturbation.category()),
+            level: 1,
+            split: "video".into(),
+        },
+        perturbation,
+    })
+}
+
+/// The policy and, for BcPolicy, the image size its cameras render at.
+pub(super) fn policy(
+    args: &VideoArgs,
+    oracle: bool,
+) -> Result<(Box<dyn Policy>, Option<u32>), EvalError> {
+    Ok(match args.policy {
+        PolicyKind::Bc => {
+            if !args.weights.exists() {
+                return Err(cfg(
+                    "--weights",
+                    format!("{} does not exist (a clean checkout ships eval/weights/bc_spatial.safetensors)", args.weights.display()),
+                ));
+            }
+            let (mut p, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
+            let size = p.config().image_size as u32;
+            if oracle {
+                p.set_hidden_layers(Vec::new())?;
+            }
+            (Box::new(p), Some(size))
+        }
+        PolicyKind::Expert => {
+            let mut c = ExpertConfig::default();
+            if let Some(v) = &args.expert_grasp_offset {
+                let [x, y, z] = v.as_slice() else {
+                    return Err(cfg(
+                        "--expert-grasp-offset",
+                        format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
+                    ));
+                };
+                if !v.iter().all(|c| c.is_finite()) {
+                    return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
+                }
+                c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+            }
+            (Box::new(ScriptedExpert::new(c)), None)
+        }
+    })
+}
