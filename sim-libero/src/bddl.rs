@@ -45,6 +45,23 @@ impl ProblemClass {
     }
 }
 
+/// The predicates LIBERO's `VALIDATE_PREDICATE_FN_DICT` knows (`envs/predicates/__init__.py`). LIBERO asserts
+/// a goal's predicate is one of them; the parser rejects any other name in `:init` or `:goal` (a typo would
+/// otherwise surface only when the scene is built). Which of these this crate can evaluate is checked when
+/// the goal is compiled against a scene ([`crate::predicates`]).
+pub const LIBERO_PREDICATES: [&str; 10] = [
+    "on",
+    "in",
+    "open",
+    "close",
+    "turnon",
+    "turnoff",
+    "up",
+    "true",
+    "false",
+    "printjointstate",
+];
+
 /// One BDDL object or fixture instance.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Instance {

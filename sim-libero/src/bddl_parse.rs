@@ -1,6 +1,6 @@
 //! The BDDL grammar LIBERO accepts, with positions in every error.
 
-use super::{Atom, Instance, Problem, ProblemClass, Region};
+use super::{Atom, Instance, Problem, ProblemClass, Region, LIBERO_PREDICATES};
 use crate::error::{Result, SimError};
 use crate::sexpr::{Pos, Sexp};
 
@@ -274,6 +274,13 @@ impl Parser<'_> {
             .iter()
             .map(|a| self.atom(a, "an argument name").map(str::to_string))
             .collect::<Result<Vec<_>>>()?;
+        if !LIBERO_PREDICATES.contains(&predicate.as_str()) {
+            return Err(self.syntax(
+                pred.pos(),
+                &format!("a LIBERO predicate ({})", LIBERO_PREDICATES.join(", ")),
+                &format!("{predicate:?}"),
+            ));
+        }
         let arity = match predicate.as_str() {
             "on" | "in" => Some(2),
             "open" | "close" | "turnon" | "turnoff" => Some(1),

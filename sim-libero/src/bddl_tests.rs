@@ -92,6 +92,22 @@ fn malformed_files_give_positions_and_expectations() {
     assert!(err("").contains("empty"));
 }
 
+/// Regression: a predicate outside LIBERO's table (a typo such as `Onn`) parsed, and surfaced only when the
+/// scene was built, without the file. It is a syntax error at the predicate, listing the known ones.
+#[test]
+fn regression_unknown_predicate_is_a_syntax_error() {
+    let e = err(&MINI.replace("(On b_1 p_1)", "(Onn b_1 p_1)"));
+    assert!(
+        e.starts_with("bad.bddl:12:16: expected a LIBERO predicate (on, in, "),
+        "{e}"
+    );
+    assert!(e.ends_with("found \"onn\""), "{e}");
+    let e = err(&MINI.replace("(Open cab_1_top_region)", "(Opened cab_1_top_region)"));
+    assert!(e.contains("\"opened\""), "{e}");
+    // LIBERO's predicates this crate cannot evaluate still parse; the scene builder names them.
+    assert!(Problem::parse(&MINI.replace("(On b_1 p_1)", "(Up b_1)"), "m").is_ok());
+}
+
 #[test]
 fn all_eval_suite_files_parse() {
     let paths = DataPaths::from_env();

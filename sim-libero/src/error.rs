@@ -76,9 +76,11 @@ pub enum SimError {
     },
     /// An init-state row does not fit the compiled model.
     #[error(
-        "init state width {found} does not match the model: 1 + nq {nq} + nv {nv} = {expected}"
+        "{origin}: init state width {found} does not match the model: 1 + nq {nq} + nv {nv} = {expected}"
     )]
     InitStateWidth {
+        /// Where the row came from: the `.npz` file, or `set_state` for a state given directly.
+        origin: String,
         /// Width of the row.
         found: usize,
         /// 1 + nq + nv.
@@ -146,6 +148,16 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+    /// Building the scene a BDDL file describes failed on something the file names (an object category
+    /// without a LIBERO class, a goal predicate this crate cannot evaluate, a name the scene lacks).
+    #[error("{path}: {source}")]
+    InBddl {
+        /// The task's BDDL file.
+        path: PathBuf,
+        /// What went wrong.
+        #[source]
+        source: Box<SimError>,
+    },
     /// A JSON input or output failed.
     #[error("JSON {path}: {message}")]
     Json {
@@ -162,6 +174,29 @@ pub enum SimError {
         /// What is wrong.
         message: String,
     },
+}
+
+impl SimError {
+    /// Names `bddl` in an error from building its scene, unless the error already names a file.
+    pub(crate) fn in_bddl(self, bddl: &std::path::Path) -> Self {
+        match self {
+            Self::UnknownCategory { .. }
+            | Self::Compose { .. }
+            | Self::UnknownName { .. }
+            | Self::Mujoco { .. } => Self::InBddl {
+                path: bddl.to_path_buf(),
+                source: Box::new(self),
+            },
+            // Parts of the arena name the problem, not the file.
+            Self::Bddl { ref file, .. } if file.as_str() != bddl.display().to_string() => {
+                Self::InBddl {
+                    path: bddl.to_path_buf(),
+                    source: Box::new(self),
+                }
+            }
+            other => other,
+        }
+    }
 }
 
 /// Result alias of this crate.

@@ -2,6 +2,7 @@
 //! (robosuite `sim.get_state().flatten()`).
 
 use crate::error::{Result, SimError};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
 /// The init states of one task.
@@ -28,10 +29,20 @@ impl InitStates {
         }
         let mut archive = npyz::npz::NpzArchive::open(path)
             .map_err(|e| bad(format!("not an npz archive: {e}")))?;
-        let npy = archive
-            .by_name("states")
+        if !archive.array_names().any(|n| n == "states") {
+            return Err(bad("no array named `states`".into()));
+        }
+        // Read the member to its end, which is where the zip reader checks the CRC-32: npyz stops after the
+        // bytes the header promises, so a flipped bit in the data would otherwise load as a different state.
+        let mut bytes = Vec::new();
+        archive
+            .zip_archive()
+            .by_name(&npyz::npz::file_name_from_array_name("states"))
             .map_err(|e| bad(format!("cannot read array `states`: {e}")))?
-            .ok_or_else(|| bad("no array named `states`".into()))?;
+            .read_to_end(&mut bytes)
+            .map_err(|e| bad(format!("array `states`: {e}")))?;
+        let npy = npyz::NpyFile::new(bytes.as_slice())
+            .map_err(|e| bad(format!("array `states` is not an npy array: {e}")))?;
         let shape = npy.shape().to_vec();
         if shape.len() != 2 {
             return Err(bad(format!("expected a 2-D array, found shape {shape:?}")));
@@ -89,9 +100,11 @@ impl InitStates {
     /// Row `index`.
     pub fn row(&self, index: usize) -> Result<&[f64]> {
         let count = self.len();
-        self.rows
-            .get(index * self.width..(index + 1) * self.width)
-            .ok_or(SimError::InitIndex { index, count })
+        if index >= count {
+            return Err(SimError::InitIndex { index, count });
+        }
+        // index < count, so neither product overflows.
+        Ok(&self.rows[index * self.width..(index + 1) * self.width])
     }
 
     /// Checks the width against a model's nq and nv.
@@ -101,6 +114,7 @@ impl InitStates {
             Ok(())
         } else {
             Err(SimError::InitStateWidth {
+                origin: self.path.display().to_string(),
                 found: self.width,
                 expected,
                 nq,
@@ -147,6 +161,38 @@ mod tests {
         assert!(e.contains("width 4") && e.contains("= 5"), "{e}");
         assert!(InitStates::from_rows("x".into(), 3, vec![0.0; 8]).is_err());
         assert!(InitStates::from_rows("x".into(), 2, vec![0.0, f64::NAN]).is_err());
+    }
+
+    /// Regression: `row(index)` computed `index * width` before checking the index, which overflowed
+    /// (a panic in debug builds) for an index near `usize::MAX`.
+    #[test]
+    fn regression_row_index_overflow_is_an_error() {
+        let s = InitStates::from_rows("x.npz".into(), 4, vec![0.0; 8]).unwrap();
+        for index in [2, usize::MAX / 4 + 1, usize::MAX] {
+            assert!(matches!(
+                s.row(index),
+                Err(SimError::InitIndex { count: 2, .. })
+            ));
+        }
+        let e = s.check_width(1, 1).unwrap_err().to_string();
+        assert!(e.starts_with("x.npz: init state width 4"), "{e}");
+    }
+
+    /// Regression: a bit flipped inside the `states` array loaded as a different init state, because the
+    /// zip member's CRC-32 was never checked (npyz reads only the bytes its header promises).
+    #[test]
+    fn regression_flipped_data_bit_is_a_checksum_error() {
+        let paths = DataPaths::from_env();
+        let t = &suite_tasks(&paths, Suite::Spatial).unwrap()[0];
+        let mut bytes = std::fs::read(&t.init_path).unwrap();
+        // Byte 3511 holds a mantissa bit of row 0's qpos[2] in this stored (uncompressed) member.
+        bytes[3511] ^= 4;
+        let dir = std::env::temp_dir().join(format!("simlib_npz_flip_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("flipped.npz");
+        std::fs::write(&f, &bytes).unwrap();
+        let e = InitStates::load(&f).unwrap_err().to_string();
+        assert!(e.contains("flipped.npz") && e.contains("checksum"), "{e}");
     }
 
     #[test]

@@ -60,6 +60,10 @@ impl Sexp {
     }
 }
 
+/// Deepest list nesting accepted. LIBERO's files nest 6 deep; the bound keeps the tree's recursive drop and
+/// the parser's recursive descent far from the stack's limit on hostile input.
+pub const MAX_DEPTH: usize = 64;
+
 /// Parses exactly one top-level s-expression from `text`; `file` names the source in errors.
 pub fn parse(text: &str, file: &str) -> Result<Sexp> {
     let err = |pos: Pos, expected: &str, found: &str| SimError::BddlSyntax {
@@ -102,6 +106,13 @@ pub fn parse(text: &str, file: &str) -> Result<Sexp> {
             }
             '(' => {
                 flush(&mut atom, atom_pos, &mut stack, &mut top);
+                if stack.len() == MAX_DEPTH {
+                    return Err(err(
+                        here,
+                        &format!("list nesting at most {MAX_DEPTH} deep"),
+                        "a deeper '('",
+                    ));
+                }
                 stack.push((Vec::new(), here));
             }
             ')' => {
@@ -191,6 +202,21 @@ mod tests {
     #[test]
     fn empty_file() {
         assert!(parse("  ; only a comment\n", "f").is_err());
+    }
+
+    /// Regression: a deeply nested file (a generator gone wrong, a corrupted download) built a tree whose
+    /// recursive drop overflowed the stack, aborting the process. It is an error at the first level too deep.
+    #[test]
+    fn regression_deep_nesting_is_an_error_not_a_stack_overflow() {
+        let deep = format!("{}{}", "(".repeat(200_000), ")".repeat(200_000));
+        let e = parse(&deep, "deep.bddl").unwrap_err().to_string();
+        assert!(e.starts_with("deep.bddl:1:"), "{e}");
+        assert!(e.contains("nesting"), "{e}");
+        // Unclosed as well as closed.
+        assert!(parse(&"(".repeat(200_000), "d").is_err());
+        // BDDL's own depth (define > section > region > attribute > ranges > rectangle) is far below it.
+        let ok = format!("{}a{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
+        assert!(parse(&ok, "d").is_ok());
     }
 
     fn render(s: &Sexp) -> String {

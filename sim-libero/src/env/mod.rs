@@ -82,7 +82,7 @@ impl Env {
     pub fn new(paths: &DataPaths, suite: Suite, task: &str, config: EnvConfig) -> Result<Self> {
         let task = find_task(paths, suite, task)?;
         let problem = Problem::from_file(&task.bddl_path)?;
-        let scene = Scene::compose(paths, &problem)?;
+        let scene = Scene::compose(paths, &problem).map_err(|e| e.in_bddl(&task.bddl_path))?;
         Self::from_parts(task, problem, scene, &[], config)
     }
 
@@ -96,10 +96,12 @@ impl Env {
         config: EnvConfig,
     ) -> Result<Self> {
         let init_states = InitStates::load(&task.init_path)?;
-        let mut base_model =
-            MjModel::from_xml_string(&scene.xml).map_err(|e| SimError::Mujoco {
+        let mut base_model = MjModel::from_xml_string(&scene.xml).map_err(|e| {
+            SimError::Mujoco {
                 message: format!("{e}"),
-            })?;
+            }
+            .in_bddl(&task.bddl_path)
+        })?;
         // Free joints only: 7 qpos and 6 dofs each.
         let (nq, nv) = (base_model.ffi().nq as usize, base_model.ffi().nv as usize);
         let init_nq = nq.saturating_sub(7 * extra.len());
@@ -111,7 +113,8 @@ impl Env {
             .goal
             .iter()
             .map(|a| CompiledAtom::new(a, &scene, &base_model))
-            .collect::<Result<Vec<_>>>()?;
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| e.in_bddl(&task.bddl_path))?;
         let pred_index = PredicateIndex::new(&base_model, &scene)?;
         let burners = burners(&base_model, &scene)?;
         let model = Box::new(base_model.clone());
@@ -402,6 +405,7 @@ impl Env {
         let (nq, nv) = (self.data.qpos().len(), self.data.qvel().len());
         if row.len() != 1 + nq + nv {
             return Err(SimError::InitStateWidth {
+                origin: "set_state".into(),
                 found: row.len(),
                 expected: 1 + nq + nv,
                 nq,

@@ -86,7 +86,7 @@ impl Env {
         p.validate()?;
         let task = find_task(paths, suite, task)?;
         let problem = Problem::from_file(&task.bddl_path)?;
-        let mut scene = Scene::compose(paths, &problem)?;
+        let mut scene = Scene::compose(paths, &problem).map_err(|e| e.in_bddl(&task.bddl_path))?;
         let mut extra = Vec::new();
         match p {
             Perturbation::Background(b) => {

@@ -13,7 +13,8 @@
 //! - [`layout`]: region shifts and distractors ([`LayoutPerturb`], [`region_shift`]).
 //! - [`scene`]: the compose-time edits (background textures, the distractor body); [`place`]: the distractor's
 //!   collision-free pose (parry3d). `Env::with_perturbation` applies all of them to a live scene.
-//! - [`manifest`]: the deterministic benchmark episode list ([`Manifest`], [`ManifestConfig`]).
+//! - [`manifest`]: the deterministic benchmark episode list ([`Manifest`], [`ManifestConfig`]);
+//!   [`Manifest::check_tasks`] checks its tasks against the installed data.
 //! - [`rng`]: seeded streams shared by all of them.
 
 pub mod background;
@@ -22,6 +23,7 @@ pub mod language;
 pub mod layout;
 pub mod light;
 pub mod manifest;
+mod manifest_tasks;
 pub mod noise;
 mod noise_fog;
 pub mod place;
