@@ -37,6 +37,24 @@ pub enum EvalError {
         /// What failed (connection refused, timeout, HTTP status, ...).
         message: String,
     },
+    /// The policy server stayed unreachable or kept failing transiently (connection refused or reset, timeouts,
+    /// HTTP 5xx/408/429) through every attempt the retry budget allows (`RemoteVlaConfig::max_retries`). The
+    /// episode that needed the answer is recorded as errored with this message; the run goes on.
+    #[error(
+        "policy server {url} unavailable: {last} (gave up after {attempts} attempts{})",
+        earlier_faults(.earlier)
+    )]
+    Unavailable {
+        /// The endpoint.
+        url: String,
+        /// Attempts made, the last included (`max_retries + 1`).
+        attempts: u32,
+        /// What the last attempt ran into.
+        last: String,
+        /// The distinct faults of the earlier attempts that differ from `last`, in first-seen order (a server
+        /// that was refusing, then answered 500, says so).
+        earlier: Vec<String>,
+    },
     /// The policy server answered the string `"error"` (OpenVLA-OFT's deploy server does so, with HTTP 200, on
     /// any exception while it computes an action).
     #[error("policy server {url} reported an error while computing the action (reply \"error\")")]
@@ -121,6 +139,15 @@ pub type PolicyError = EvalError;
 
 /// The crate's result type.
 pub type Result<T, E = EvalError> = std::result::Result<T, E>;
+
+/// `; earlier: a | b` for [`EvalError::Unavailable`]'s message, or nothing.
+fn earlier_faults(earlier: &[String]) -> String {
+    if earlier.is_empty() {
+        String::new()
+    } else {
+        format!("; earlier: {}", earlier.join(" | "))
+    }
+}
 
 /// `Err(NonFinite)` naming the first non-finite value of `values`.
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {

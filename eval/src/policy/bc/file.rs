@@ -223,7 +223,8 @@ pub(crate) fn policy_from(
     let tokenizer = Tokenizer::from_parts(vocab, config.hash_buckets, config.max_words)
         .ok_or_else(|| bad("vocab is not a sorted list of unique lower-case words".into()))?;
     // The seed does not matter: every weight is overwritten from the file.
-    let mut net = BcNet::new(config, tokenizer.table_size(), Device::Cpu, 0)?;
+    let mut net = BcNet::new(config, tokenizer.table_size(), Device::Cpu, 0)
+        .map_err(|e| bad(format!("building the network the header describes: {e}")))?;
     let known: std::collections::HashSet<String> = net
         .named_weights()
         .into_iter()
@@ -248,7 +249,8 @@ pub(crate) fn policy_from(
             }
         },
     )
-    .map_err(|e| first_err.take().unwrap_or(e))?;
+    // A weight of the wrong shape is reported by the network, which does not know the file.
+    .map_err(|e| first_err.take().unwrap_or_else(|| bad(e.to_string())))?;
     let mut norm_err = None;
     let norm = Normalizer::from_parts(|name| {
         match tensor_values(path, tensors, &format!("norm.{name}"), WeightDtype::F32) {

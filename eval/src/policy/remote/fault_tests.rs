@@ -36,10 +36,21 @@ fn act(vla: &mut RemoteVla) -> Result<PolicyOutput, EvalError> {
     vla.act(&obs, "put the bowl on the plate")
 }
 
+/// The message of a permanent transport fault (HTTP 4xx, an oversized reply).
 fn transport_message(r: Result<PolicyOutput, EvalError>) -> String {
     match r {
         Err(EvalError::Transport { message, .. }) => message,
         other => panic!("expected a transport error, got {other:?}"),
+    }
+}
+
+/// Retries run out: the attempts, the last fault, and the full message (what an errored record keeps).
+fn unavailable(r: Result<PolicyOutput, EvalError>) -> (u32, String, String) {
+    let e = r.expect_err("retries should run out");
+    let text = e.to_string();
+    match e {
+        EvalError::Unavailable { attempts, last, .. } => (attempts, last, text),
+        other => panic!("expected Unavailable, got {other:?}"),
     }
 }
 
@@ -60,20 +71,22 @@ fn http_500_forever_fails_after_max_retries_plus_one_attempts() {
     let server = FaultyServer::start(vec![Reply::Status(500)]);
     let mut vla = RemoteVla::new(config(&server.url, 2, 0.3)).unwrap();
     let t0 = Instant::now();
-    let message = transport_message(act(&mut vla));
-    assert!(message.contains("HTTP 500"), "{message}");
-    assert!(message.contains("stand-in failure"), "{message}");
+    let (attempts, last, message) = unavailable(act(&mut vla));
+    assert_eq!(attempts, 3);
+    assert!(last.contains("HTTP 500"), "{last}");
+    assert!(last.contains("stand-in failure"), "{last}");
     assert!(
-        message.contains("gave up after 3 attempts, 2 retries"),
+        message.contains(&server.url) && message.contains("unavailable: HTTP 500"),
         "{message}"
     );
+    assert!(message.contains("gave up after 3 attempts"), "{message}");
     assert_eq!(server.requests(), 3);
     // Both waits (10 ms, 20 ms) were taken.
     assert!(t0.elapsed() >= 30 * MS);
     let s = vla.stats();
     assert_eq!((s.calls, s.attempts, s.failed_calls), (1, 3, 1));
     // The next call starts afresh with its own attempts.
-    let _ = transport_message(act(&mut vla));
+    assert_eq!(unavailable(act(&mut vla)).0, 3);
     assert_eq!(server.requests(), 6);
 }
 
@@ -82,8 +95,9 @@ fn a_stuck_server_is_a_timeout_retried_then_reported() {
     let server = FaultyServer::start(vec![Reply::Hang]);
     let mut vla = RemoteVla::new(config(&server.url, 1, 0.15)).unwrap();
     let t0 = Instant::now();
-    let message = transport_message(act(&mut vla));
-    assert!(message.contains("timeout"), "{message}");
+    let (attempts, last, message) = unavailable(act(&mut vla));
+    assert_eq!(attempts, 2);
+    assert!(last.contains("timeout"), "{last}");
     assert!(message.contains("gave up after 2 attempts"), "{message}");
     assert_eq!(server.requests(), 2);
     // Two 150 ms attempts and a 10 ms wait; far below the 5 s the stand-in would hang.
@@ -101,8 +115,9 @@ fn slower_than_the_timeout_is_a_timeout_and_the_retry_gets_through() {
     // With no retries the same slow reply is an error naming the timeout.
     let server = FaultyServer::start(vec![Reply::Delay(600 * MS, Box::new(Reply::Ok))]);
     let mut vla = RemoteVla::new(config(&server.url, 0, 0.2)).unwrap();
-    let message = transport_message(act(&mut vla));
-    assert!(message.contains("timeout"), "{message}");
+    let (attempts, last, _) = unavailable(act(&mut vla));
+    assert_eq!(attempts, 1);
+    assert!(last.contains("timeout"), "{last}");
 }
 
 #[test]
@@ -127,8 +142,9 @@ fn connection_refused_is_retried_then_reported() {
     let addr = free_port();
     let mut vla = RemoteVla::new(config(&format!("http://{addr}/act"), 2, 0.3)).unwrap();
     let t0 = Instant::now();
-    let message = transport_message(act(&mut vla));
-    assert!(message.to_lowercase().contains("refused"), "{message}");
+    let (attempts, last, message) = unavailable(act(&mut vla));
+    assert_eq!(attempts, 3);
+    assert!(last.to_lowercase().contains("refused"), "{last}");
     assert!(message.contains("gave up after 3 attempts"), "{message}");
     assert!(t0.elapsed() >= 30 * MS);
     assert_eq!(vla.stats().attempts, 3);

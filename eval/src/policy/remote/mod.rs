@@ -20,7 +20,9 @@
 //! Faults (module `retry`): a transient fault (connection refused or reset, a timeout — a server slower than
 //! `timeout_s` is one —, HTTP 5xx, 408, 429) is retried up to `max_retries` times with exponential backoff;
 //! a permanent one (the string `"error"`, a malformed or wrongly shaped reply, NaN or infinite actions,
-//! HTTP 4xx, a reply over `max_reply_bytes`) is returned at once. Either way the error names what came back.
+//! HTTP 4xx, a reply over `max_reply_bytes`) is returned at once. Either way the error names what came back:
+//! retries run out as [`EvalError::Unavailable`] (the attempts, the last fault and the other faults seen); a
+//! permanent fault is its own variant (`ServerError`, `Protocol`, `NonFinite`, `Transport` for HTTP 4xx).
 
 mod config;
 pub mod json_numpy;

@@ -48,8 +48,8 @@ pub(crate) struct GaveUp {
 
 /// Runs `attempt(i)` for `i = 0, 1, …` until it succeeds, fails permanently or `max_retries + 1` attempts
 /// have failed transiently, calling `sleep(config.backoff(i))` before attempt `i > 0`. Returns the value and
-/// the number of attempts made. After the last transient fault, the error is [`EvalError::Transport`] whose
-/// message names the last fault and counts the attempts and the faults seen.
+/// the number of attempts made. After the last transient fault, the error is [`EvalError::Unavailable`]
+/// naming the last fault, the attempts and the other faults seen.
 pub(crate) fn with_retries<T>(
     config: &RemoteVlaConfig,
     mut sleep: impl FnMut(Duration),
@@ -76,22 +76,16 @@ pub(crate) fn with_retries<T>(
     // Distinct earlier faults say whether the server changed behaviour (refused, then 500s, ...).
     let mut earlier: Vec<String> = Vec::new();
     for f in faults {
-        if !earlier.contains(&f) {
+        if f != last && !earlier.contains(&f) {
             earlier.push(f);
         }
     }
-    let earlier = if earlier.is_empty() {
-        String::new()
-    } else {
-        format!("; earlier: {}", earlier.join(" | "))
-    };
     Err(GaveUp {
-        error: EvalError::Transport {
+        error: EvalError::Unavailable {
             url: config.url.clone(),
-            message: format!(
-                "{last} (gave up after {attempts} attempts, {} retries{earlier})",
-                config.max_retries
-            ),
+            attempts,
+            last,
+            earlier,
         },
         attempts,
     })
@@ -128,32 +122,43 @@ mod tests {
     }
 
     #[test]
-    fn exhausted_message_counts_and_names_faults() {
+    fn exhausted_retries_are_unavailable_with_the_faults_seen() {
         let mut waits = Vec::new();
         let r: Result<((), u32), GaveUp> = with_retries(
             &config(3),
             |d| waits.push(d.as_secs_f64()),
             |i| {
-                Err(Fault::Transient(if i == 0 {
-                    "refused".into()
-                } else {
-                    "HTTP 500".into()
+                Err(Fault::Transient(match i {
+                    0 => "refused".into(),
+                    1 => "timeout".into(),
+                    _ => "HTTP 500".into(),
                 }))
             },
         );
         let g = r.unwrap_err();
         assert_eq!(g.attempts, 4);
         assert_eq!(waits, vec![0.1, 0.2, 0.3]);
+        let text = g.error.to_string();
         match g.error {
-            EvalError::Transport { message, .. } => {
-                assert!(
-                    message.starts_with("HTTP 500 (gave up after 4 attempts, 3 retries"),
-                    "{message}"
-                );
-                assert!(message.contains("earlier: refused | HTTP 500"), "{message}");
+            EvalError::Unavailable {
+                attempts,
+                last,
+                earlier,
+                ..
+            } => {
+                assert_eq!(attempts, 4);
+                assert_eq!(last, "HTTP 500");
+                // The repeated 500 is the last fault, not an earlier one.
+                assert_eq!(earlier, ["refused", "timeout"]);
             }
             other => panic!("{other:?}"),
         }
+        assert!(
+            text.contains(
+                "unavailable: HTTP 500 (gave up after 4 attempts; earlier: refused | timeout)"
+            ),
+            "{text}"
+        );
     }
 
     proptest! {
@@ -187,7 +192,7 @@ mod tests {
                     prop_assert_eq!(g.attempts, calls);
                 }
                 (None, Err(g)) => {
-                    let ok = matches!(g.error, EvalError::Transport { .. });
+                    let ok = matches!(g.error, EvalError::Unavailable { attempts, .. } if attempts == max_retries + 1);
                     prop_assert!(ok);
                     prop_assert_eq!(g.attempts, max_retries + 1);
                 }
