@@ -29,6 +29,7 @@ pub mod animation;
 pub mod camera;
 mod film;
 pub mod overlay;
+pub mod quantize;
 mod setup;
 
 use std::path::{Path, PathBuf};
@@ -145,8 +146,10 @@ pub struct VideoSummary {
     pub frames: usize,
     /// GIF width and height, pixels (the image plus the text strip).
     pub size: (usize, usize),
-    /// Time spent rendering and drawing the frames.
+    /// Time spent rendering the frames (MuJoCo, software GL here).
     pub render: Duration,
+    /// Time spent drawing the marks and the strip.
+    pub draw: Duration,
     /// Time spent quantising and encoding them.
     pub encode: Duration,
     /// Wall time of the whole command.
@@ -236,7 +239,8 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
             source,
         })?;
     }
-    let gif = GifWriter::create(&args.out, size, size + strip, STEP_CS, args.quant_speed)?;
+    let gif = GifWriter::create(&args.out, size, size + strip, STEP_CS, args.quant_speed)?
+        .with_reserved(&overlay::COLOURS);
     let max_steps = args.max_steps.or(expert.then_some(450));
     let run = RunConfig {
         max_steps,
@@ -259,6 +263,7 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         last: None,
         error: None,
         render: Duration::ZERO,
+        draw: Duration::ZERO,
         encode: Duration::ZERO,
     };
     let bar = super::progress(
@@ -301,6 +306,7 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         frames,
         size: (size, size + strip),
         render: film.render,
+        draw: film.draw,
         encode: film.encode,
         wall: t0.elapsed(),
     };
@@ -330,12 +336,23 @@ pub fn report(s: &VideoSummary, out: &Path) -> String {
         r.intervention.zones_added,
         r.error.as_ref().map(|e| format!(" (error: {e})")).unwrap_or_default(),
     );
+    if !r.events.is_empty() {
+        let ev: Vec<String> = r
+            .events
+            .iter()
+            .map(|(step, e)| format!("{step} {}", overlay::variant_name(e).to_lowercase()))
+            .collect();
+        t += &format!("events: {}\n", ev.join(", "));
+    }
     let per = |d: Duration| d.as_secs_f64() * 1e3 / s.frames.max(1) as f64;
+    let frames = s.render + s.draw + s.encode;
     t += &format!(
-        "wall {:.1} s: episode {:.1} s (frames included), per frame {:.1} ms each rendering + drawing, {:.1} ms encoding\n",
+        "wall {:.1} s: episode {:.1} s without the frames; frames {:.1} ms each ({:.1} rendering, {:.1} drawing, {:.1} encoding)\n",
         s.wall.as_secs_f64(),
-        r.wall_s,
+        (r.wall_s - frames.as_secs_f64()).max(0.0),
+        per(frames),
         per(s.render),
+        per(s.draw),
         per(s.encode)
     );
     t

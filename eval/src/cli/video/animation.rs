@@ -1,5 +1,6 @@
-//! An animated GIF written frame by frame (the `gif` crate; each frame quantised to its own 256-colour palette
-//! by NeuQuant). GIF because MP4 needs an H.264 encoder (ffmpeg), which this machine does not have.
+//! An animated GIF written frame by frame (the `gif` crate). Each frame gets its own 256-colour palette:
+//! reserved colours (the overlay's) exact, NeuQuant for the rest ([`super::quantize`]). GIF because MP4 needs
+//! an H.264 encoder (ffmpeg), which this machine does not have.
 
 use std::fs::File;
 use std::io::BufWriter;
@@ -7,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 use probeact_sim_libero::RgbImage;
 
+use super::overlay::Rgb;
+use super::quantize::quantize;
 use crate::error::EvalError;
 
 /// NeuQuant speed (1 best … 30 fastest); the `gif` crate's suggested compromise.
@@ -20,6 +23,7 @@ pub struct GifWriter {
     height: usize,
     delay_cs: u16,
     speed: i32,
+    reserved: Vec<Rgb>,
     frames: usize,
 }
 
@@ -95,8 +99,16 @@ impl GifWriter {
             height,
             delay_cs,
             speed,
+            reserved: Vec::new(),
             frames: 0,
         })
+    }
+
+    /// Colours every frame keeps exactly (at most [`super::quantize::MAX_RESERVED`]; the overlay's).
+    #[must_use]
+    pub fn with_reserved(mut self, colours: &[Rgb]) -> Self {
+        self.reserved = colours.to_vec();
+        self
     }
 
     /// Appends a frame shown for the writer's delay.
@@ -122,11 +134,13 @@ impl GifWriter {
             });
         }
         // Sizes were checked against u16 in `create`.
-        let mut frame = gif::Frame::from_rgb_speed(
+        let ix = quantize(&img.data, &self.reserved, self.speed);
+        let mut frame = gif::Frame::from_palette_pixels(
             self.width as u16,
             self.height as u16,
-            &img.data,
-            self.speed,
+            ix.indices,
+            ix.palette,
+            None,
         );
         frame.delay = if delay_cs == 0 {
             self.delay_cs

@@ -40,11 +40,13 @@ pub(super) struct Film {
     pub(super) last: Option<LastStep>,
     pub(super) error: Option<EvalError>,
     pub(super) render: Duration,
+    pub(super) draw: Duration,
     pub(super) encode: Duration,
 }
 
 impl Film {
-    /// Renders, draws and encodes one frame of the current scene.
+    /// Renders, draws and encodes one frame of the current scene. (`Env::render` draws both policy cameras,
+    /// the hand camera unused here: sim-libero has no public one-camera render.)
     pub(super) fn frame(
         &mut self,
         env: &mut Env,
@@ -58,10 +60,12 @@ impl Film {
         let shot = env
             .perturbation()
             .agentview_image(shot, self.gif.frames() as u64)?;
+        self.render += t.elapsed();
+        let t = Instant::now();
         let cam = Pinhole::of_camera(env.data(), CAMERA, self.size, self.size, self.orientation)?;
         let lines = overlay::strip_lines(step, marks.record, self.last_event.clone(), end);
         let img = compose(&shot, &cam, marks, &lines);
-        self.render += t.elapsed();
+        self.draw += t.elapsed();
         let t = Instant::now();
         self.gif.push_delayed(&img, delay)?;
         self.encode += t.elapsed();

@@ -41,6 +41,19 @@ pub const STRIP_BG: Rgb = [20, 20, 20];
 /// Strip text.
 pub const STRIP_TEXT: Rgb = [235, 235, 235];
 
+/// Every colour drawn (kept exact in the GIF's palettes).
+pub const COLOURS: [Rgb; 9] = [
+    ZONE,
+    TRACK_SEEN,
+    TRACK_COASTING,
+    TARGET,
+    DETECTION,
+    TRUTH,
+    EE,
+    STRIP_BG,
+    STRIP_TEXT,
+];
+
 /// Lines of the text strip.
 pub const STRIP_LINES: usize = 3;
 
