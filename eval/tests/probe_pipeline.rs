@@ -81,6 +81,7 @@ fn collect_then_train_then_sweep() {
         dtype: "f16".into(),
         max_steps: Some(8),
         perturbed: false,
+        categories: Vec::new(),
         fast_render: true,
         shard: None,
         quiet: true,

@@ -7,7 +7,7 @@
 # in one thread (glutin terminates the display on drop) breaks the contexts of the others (seen as
 # `OpenGL error 0x502 in mjr_makeContext` with collect-demos --jobs 15).
 # Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, EVAL_S, EVAL_INITS, BATCH, LR, TRAIN_CFG,
-#   P (processes), PROBE_S, PROBE_INITS, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, BENCH_S.
+#   P (processes), PROBE_S, PROBE_INITS, PROBE_CATEGORIES, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, BENCH_S.
 # Run from the repo root on the device machine with carry [".bcdev", ".gl"]; see tools/bc_gpu/README.md.
 set -u
 T0=$(date +%s)
@@ -16,14 +16,19 @@ OUT=${OUT:-/tmp/out}
 mkdir -p "$OUT"
 exec > >(tee "$OUT/log.txt") 2>&1
 for f in .gl/*.deb; do dpkg -x "$f" / 2>/dev/null; done; ldconfig 2>/dev/null
-mkdir -p /tmp/deps && tar xzf .bcdev/deps.tar.gz -C /tmp/deps
+# xz through Python's lzma: the machine's image may lack the xz tool.
+unxz() { python3 -c "import lzma,shutil,sys; shutil.copyfileobj(lzma.open(sys.argv[1]), open(sys.argv[2], 'wb'))" "$1" "$2"; }
+mkdir -p /tmp/deps /tmp/bin
+unxz .bcdev/deps.tar.xz /tmp/deps.tar && tar xf /tmp/deps.tar -C /tmp/deps && rm /tmp/deps.tar
+unxz .bcdev/probeact.xz /tmp/bin/probeact && chmod +x /tmp/bin/probeact
+unxz .bcdev/libmujoco.so.xz /tmp/bin/libmujoco.so.3.17.0
 TORCH=$(python3 -c "import torch,os;print(os.path.dirname(torch.__file__))")
-export LD_LIBRARY_PATH=$TORCH/lib:$PWD/.bcdev:${LD_LIBRARY_PATH:-}
+export LD_LIBRARY_PATH=$TORCH/lib:/tmp/bin:${LD_LIBRARY_PATH:-}
 export LD_PRELOAD=$TORCH/lib/libtorch_cuda.so
 export PROBEACT_DEPS=/tmp/deps MUJOCO_GL=egl OMP_NUM_THREADS=1
 V=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 [ -f $V ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$V
-B=$PWD/.bcdev/probeact
+B=/tmp/bin/probeact
 S=${SUITE:-libero_spatial}
 P=${P:-15}
 nvidia-smi -L; nproc; free -g | head -2
@@ -66,6 +71,7 @@ else
   W=.bcdev/bc.safetensors
   mkdir -p /tmp/pdata
   shards probe "${PROBE_S:-140}" "$B" collect-probe-data --weights "$W" --suite "$S" --perturbed \
+    --categories "${PROBE_CATEGORIES:-camera,robot_init,language,light,sensor_noise}" \
     --inits "${PROBE_INITS:-25..40}" --max-steps "${PROBE_STEPS:-160}" --shard "{}/$P" --out /tmp/pdata --quiet
   el "probe data: $(ls /tmp/pdata/*.pafr | wc -l) shard files, $(du -sh /tmp/pdata | cut -f1)"
   timeout "${SWEEP_S:-150}" "$B" train-probe --data /tmp/pdata --sweep --out-dir /tmp/sweep --device cuda \

@@ -77,6 +77,10 @@ pub struct CollectProbeDataArgs {
     /// Worker threads, each with its own environment, policy copy and shard file.
     #[arg(long, default_value_t = 1)]
     pub jobs: usize,
+    /// With --perturbed, only these categories (comma-separated: camera, robot_init, language, light,
+    /// background, sensor_noise, layout; default all seven). Background and layout open extra asset files.
+    #[arg(long, value_delimiter = ',', requires = "perturbed")]
+    pub categories: Vec<String>,
     /// Collect only shard i of N of the episode plan (`i/N`, round robin on the episode id; ids stay global,
     /// so the shard files of every i, put in one folder, form one dataset). For one process per GPU context.
     #[arg(long)]
@@ -232,6 +236,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         "base_seed": args.seed,
         "seeds": "episode_seed(base, task, init) ^ (k << 48) when nominal; the manifest builder's stream on base when perturbed; checked disjoint from the default and paper-scale benchmark manifests and bc-eval (base 7)",
         "perturbed": args.perturbed,
+        "categories": args.categories,
         "protocol": "10 no-op actions, then query every step and execute the first action (actions_per_query = 1)",
         "weights": args.weights.display().to_string(),
         "weights_sha256": sha,

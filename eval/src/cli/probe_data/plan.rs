@@ -146,15 +146,28 @@ pub(super) fn plan(
         let mut inputs = ManifestInputs::from_data(paths, &[suite])?;
         let wanted: Vec<&String> = tasks.iter().filter_map(|t| names.get(*t)).collect();
         inputs.tasks.retain(|t| wanted.contains(&&t.name));
-        let per_category = (inits.len() * n).div_ceil(Category::PERTURBED.len());
+        let categories: Vec<Category> = if args.categories.is_empty() {
+            Category::PERTURBED.to_vec()
+        } else {
+            args.categories
+                .iter()
+                .map(|c| {
+                    serde_json::from_value::<Category>(serde_json::Value::String(c.trim().into()))
+                        .ok()
+                        .filter(|c| Category::PERTURBED.contains(c))
+                        .ok_or_else(|| EvalError::Config {
+                            field: "--categories".into(),
+                            reason: format!("{c:?} is not a perturbation category"),
+                        })
+                })
+                .collect::<Result<_, _>>()?
+        };
+        let per_category = (inits.len() * n).div_ceil(categories.len());
         let config = ManifestConfig {
             name: "probe-train".into(),
             split: SPLIT.into(),
             suites: vec![suite],
-            episodes_per_task: Category::PERTURBED
-                .iter()
-                .map(|c| (*c, per_category))
-                .collect(),
+            episodes_per_task: categories.iter().map(|c| (*c, per_category)).collect(),
             base_seed: args.seed,
             exclude_seeds: excluded,
             // Unused: each job takes its init state from --inits, not from the manifest.
@@ -272,6 +285,7 @@ mod tests {
             dtype: "f16".into(),
             max_steps: None,
             perturbed,
+            categories: Vec::new(),
             fast_render: true,
             shard: None,
             quiet: true,
@@ -319,6 +333,22 @@ mod tests {
                     assert_eq!(cats.into_iter().collect::<Vec<_>>(), vec![Category::None]);
                 }
             }
+        }
+    }
+
+    #[test]
+    fn categories_restrict_the_perturbed_plan_and_unknown_ones_are_refused() {
+        let paths = DataPaths::from_env();
+        let mut a = args(true, super::super::DEFAULT_SEED);
+        a.categories = vec!["camera".into(), "light".into()];
+        let jobs = plan(&a, Suite::Spatial, &paths).unwrap();
+        assert_eq!(jobs.len(), 2 * 3 * 2);
+        let cats: BTreeSet<Category> = jobs.iter().map(|j| j.perturbation.category()).collect();
+        assert_eq!(cats, [Category::Camera, Category::Light].into_iter().collect());
+        for bad in ["warp", "none"] {
+            a.categories = vec![bad.into()];
+            let e = plan(&a, Suite::Spatial, &paths).unwrap_err().to_string();
+            assert!(e.contains("--categories") && e.contains(bad), "{e}");
         }
     }
 
