@@ -73,6 +73,14 @@ fn a_short_expert_episode_becomes_a_gif_of_the_benchmarks_own_episode() {
         .filter(|i| last[i * 4] > 180 && last[i * 4 + 1] > 180)
         .count();
     assert!(bright > 30, "{bright} text pixels in the strip");
+    // The marks survive the 256-colour quantisation exactly (regression: NeuQuant alone dropped the few
+    // pixels of the end-effector dot and the detections in every frame).
+    let count = |f: &[u8], c: [u8; 3]| f.chunks(4).filter(|p| p[..3] == c[..]).count();
+    for (k, f) in gif.frames.iter().enumerate() {
+        assert!(count(f, overlay::EE) > 0, "frame {k}: no end-effector dot");
+        assert!(count(f, overlay::DETECTION) > 0, "frame {k}: no detection");
+        assert!(count(f, overlay::TRACK_SEEN) > 0, "frame {k}: no track");
+    }
 
     // The same episode through the benchmark's run_arm, no video: the same record, bit for bit.
     let mut env = Env::new(
