@@ -13,6 +13,7 @@
 
 mod config;
 pub mod control;
+pub mod fixture;
 pub mod geometry;
 pub mod grasp;
 pub mod scene;
@@ -57,6 +58,7 @@ pub struct ScriptedExpert {
     prev_width: Option<f64>,
     bias: Vector3<f64>,
     faulted: bool,
+    fixture: Option<fixture::FixtureHold>,
 }
 
 impl ScriptedExpert {
@@ -79,6 +81,7 @@ impl ScriptedExpert {
             prev_width: None,
             bias: Vector3::zeros(),
             faulted: false,
+            fixture: None,
         }
     }
 
@@ -87,7 +90,8 @@ impl ScriptedExpert {
         self.phase
     }
 
-    /// Index of the skill being executed (= number of goal atoms done).
+    /// Index of the skill being executed (= number of skills done; a goal atom `In(a, drawer)` is preceded
+    /// by opening the drawer).
     pub fn skill_index(&self) -> usize {
         self.current
     }
@@ -130,11 +134,20 @@ impl ScriptedExpert {
         self.attempts += 1;
         self.held = None;
         self.grasp = None;
+        self.fixture = None;
         self.goto(if self.attempts >= self.config.max_attempts {
             Phase::Done
         } else {
             Phase::Recover
         });
+    }
+
+    /// On to the next skill.
+    fn next_skill(&mut self) {
+        self.current += 1;
+        self.attempts = 0;
+        self.fixture = None;
+        self.goto(Phase::Plan);
     }
 
     /// One action from the privileged state.
@@ -168,8 +181,17 @@ impl ScriptedExpert {
                 return Ok(self.hold(ee, r_cur, r_ref, -1.0));
             }
         };
-        let Skill::PickPlace { object, target } = skill;
         self.phase_steps += 1;
+        let (object, target, atom) = match skill {
+            Skill::PickPlace {
+                object,
+                target,
+                atom,
+            } => (object, target, atom),
+            Skill::Articulate(a) => {
+                return self.articulate(env, obs, ee, r_cur, r_ref, settled, fingers_still, &a)
+            }
+        };
         let cfg = self.config.clone();
         let obj = scene::instance(env, &object)?;
         let target_name = match &target {
@@ -356,13 +378,11 @@ impl ScriptedExpert {
                     .get_or_insert(ee + Vector3::z() * cfg.retreat_height);
                 if (ee - up).norm() < cfg.pos_tol || timed_out {
                     // The goal atom this skill was for must hold now; if the object missed, pick it again.
-                    let achieved = env.atoms().get(self.current).copied().unwrap_or(true);
+                    let achieved = env.atoms().get(atom).copied().unwrap_or(true);
                     if self.faulted {
                         self.goto(Phase::Done);
                     } else if achieved {
-                        self.current += 1;
-                        self.attempts = 0;
-                        self.goto(Phase::Plan);
+                        self.next_skill();
                     } else {
                         self.fail_attempt();
                         if self.phase == Phase::Recover {

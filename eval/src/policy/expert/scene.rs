@@ -1,6 +1,7 @@
 //! What the expert reads from the simulator: instances by name with their poses and collision shapes, region
 //! sites, and the skills the goal atoms ask for.
 
+use super::fixture::{Articulation, JointGoal};
 use super::geometry::Shape;
 use crate::error::EvalError;
 use mujoco_rs::prelude::*;
@@ -27,37 +28,94 @@ pub enum Skill {
         object: String,
         /// Where it goes.
         target: PlaceTarget,
+        /// Index of the goal atom it achieves.
+        atom: usize,
     },
+    /// Drive a fixture joint past LIBERO's threshold (open or close a drawer, turn a knob).
+    Articulate(Articulation),
 }
 
-/// The skills for a task's goal atoms, in BDDL order.
-pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
-    let unsupported = |a: &Atom| EvalError::Unsupported {
+fn unsupported(a: &Atom) -> EvalError {
+    EvalError::Unsupported {
         policy: "ScriptedExpert",
         what: format!("goal atom {a}"),
-    };
-    goal.iter()
-        .map(|a| {
-            let [object, place] = a.args.as_slice() else {
+    }
+}
+
+/// The fixture joints an argument of an articulation atom stands for, with the category that holds the
+/// thresholds: a region site's joints (a drawer's), or an instance's own joints less its free joint.
+fn fixture_joints(env: &Env, arg: &str) -> Option<(Vec<String>, String)> {
+    if let Some(s) = env.scene.site(arg) {
+        return Some((s.joints.clone(), s.parent_category.clone()?));
+    }
+    let i = env.scene.instance(arg)?;
+    let joints = i
+        .joints
+        .iter()
+        .filter(|j| !j.ends_with("_joint0"))
+        .cloned()
+        .collect();
+    Some((joints, i.category.clone()))
+}
+
+/// The skills for a task's goal atoms, in BDDL order. `In(a, site)` with a site that moves with a closed
+/// drawer is preceded by opening the drawer; `Close`/`TurnOff` (every joint must pass) gives one skill per
+/// joint, `Open`/`TurnOn` (any joint) one for the first.
+pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
+    let mut skills = Vec::new();
+    for (k, a) in goal.iter().enumerate() {
+        if let Some(g) = JointGoal::from_predicate(&a.predicate) {
+            let [arg] = a.args.as_slice() else {
                 return Err(unsupported(a));
             };
-            let target = match a.predicate.as_str() {
-                "on" if env.scene.instance(place).is_some() => {
-                    PlaceTarget::OnInstance(place.clone())
-                }
-                "on" if env.scene.site(place).is_some() => PlaceTarget::OnSite(place.clone()),
-                "in" if env.scene.site(place).is_some() => PlaceTarget::InSite(place.clone()),
-                _ => return Err(unsupported(a)),
-            };
-            if !env.problem.is_object(object) {
+            let (joints, category) = fixture_joints(env, arg).ok_or_else(|| unsupported(a))?;
+            if joints.is_empty() || g.threshold(&category).is_none() {
                 return Err(unsupported(a));
             }
-            Ok(Skill::PickPlace {
-                object: object.clone(),
-                target,
-            })
-        })
-        .collect()
+            let n = if g.any() { 1 } else { joints.len() };
+            skills.extend(joints.into_iter().take(n).map(|joint| {
+                Skill::Articulate(Articulation {
+                    joint,
+                    category: category.clone(),
+                    goal: g,
+                })
+            }));
+            continue;
+        }
+        let [object, place] = a.args.as_slice() else {
+            return Err(unsupported(a));
+        };
+        let target = match a.predicate.as_str() {
+            "on" if env.scene.instance(place).is_some() => PlaceTarget::OnInstance(place.clone()),
+            "on" if env.scene.site(place).is_some() => PlaceTarget::OnSite(place.clone()),
+            "in" if env.scene.site(place).is_some() => PlaceTarget::InSite(place.clone()),
+            _ => return Err(unsupported(a)),
+        };
+        if !env.problem.is_object(object) {
+            return Err(unsupported(a));
+        }
+        if let PlaceTarget::InSite(site) = &target {
+            // A drawer's region is inside the cabinet until the drawer is open.
+            if let Some((joints, category)) = fixture_joints(env, site) {
+                if let (Some(joint), true) = (
+                    joints.into_iter().next(),
+                    JointGoal::Open.threshold(&category).is_some(),
+                ) {
+                    skills.push(Skill::Articulate(Articulation {
+                        joint,
+                        category,
+                        goal: JointGoal::Open,
+                    }));
+                }
+            }
+        }
+        skills.push(Skill::PickPlace {
+            object: object.clone(),
+            target,
+            atom: k,
+        });
+    }
+    Ok(skills)
 }
 
 /// A snapshot of one instance.
