@@ -112,7 +112,10 @@ impl KinematicFsm {
         // "The object stayed": over the whole window *and* over its newer half. An object slipping in the
         // fingers before the grip holds rises late; the whole-window mean alone read such a lift as an
         // empty grasp (regression test `regression_rim_slip`, from a LIBERO rim grasp).
-        let recent_dz_obj = self.window.newer_half_target_z().map_or(dz_obj, |z| z - cl.z_obj_ref);
+        let recent_dz_obj = self
+            .window
+            .newer_half_target_z()
+            .map_or(dz_obj, |z| z - cl.z_obj_ref);
         if dz_obj <= c.tau_noise && recent_dz_obj <= c.tau_noise {
             self.fail(g.target_id, g.target_last);
             return Some(Event::SoftEmptyGrasp {

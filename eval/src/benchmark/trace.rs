@@ -53,7 +53,8 @@ impl Trace {
         match serde_json::to_string(&line) {
             Ok(s) => self.lines.push(s),
             Err(e) => {
-                self.error.get_or_insert_with(|| format!("step {}: {e}", v.step));
+                self.error
+                    .get_or_insert_with(|| format!("step {}: {e}", v.step));
             }
         }
     }

@@ -14,7 +14,8 @@ use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
 use crate::benchmark::{
-    run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource, Results, RunConfig,
+    run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource,
+    Results, RunConfig,
 };
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
@@ -209,6 +210,8 @@ pub fn jobs(
 /// Runs the command.
 pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     let manifest = Manifest::read_json(&args.manifest)?;
+    // A task the installed data lacks is an error naming the manifest now, not an errored record per episode.
+    manifest.check_tasks(&DataPaths::from_env(), &args.manifest)?;
     let arms = arms(&args.arms)?;
     let config = match &args.config {
         Some(p) => InterventionConfig::load(p)?,

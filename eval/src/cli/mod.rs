@@ -7,11 +7,13 @@ pub mod eval_cmd;
 pub mod expert_eval;
 pub mod manifest;
 pub mod merge;
+pub mod merge_demos;
 pub mod nominal;
 pub mod probe_data;
 pub mod report;
 pub mod train_policy;
 pub mod train_probe;
+pub mod video;
 
 use clap::{Parser, Subcommand};
 
@@ -31,6 +33,8 @@ pub enum Command {
     ExpertEval(expert_eval::ExpertEvalArgs),
     /// Scripted-expert demonstrations (nominal scenes, both cameras) into a dataset for `train-policy`.
     CollectDemos(collect_demos::CollectDemosArgs),
+    /// Joins demonstration datasets (e.g. one per collecting process) into one.
+    MergeDemos(merge_demos::MergeDemosArgs),
     /// Behaviour cloning of the built-in policy (BcPolicy) on a demonstration dataset.
     TrainPolicy(train_policy::TrainPolicyArgs),
     /// Nominal success rate of a trained BcPolicy per task.
@@ -49,6 +53,8 @@ pub enum Command {
     Merge(merge::MergeArgs),
     /// Writes a deterministic benchmark manifest (JSON).
     Manifest(manifest::ManifestArgs),
+    /// One episode as an animated GIF of agentview with tracks, zones, phase and events drawn in.
+    Video(video::VideoArgs),
     /// Prints the intervention config (`--defaults`: every key with its default and unit).
     Config(ConfigArgs),
 }
@@ -132,6 +138,7 @@ pub fn main() -> Result<(), crate::EvalError> {
     match cli.command {
         Command::ExpertEval(args) => expert_eval::run(&args).map(|_| ()),
         Command::CollectDemos(args) => collect_demos::run(&args).map(|_| ()),
+        Command::MergeDemos(args) => merge_demos::run(&args).map(|_| ()),
         Command::TrainPolicy(args) => train_policy::run(&args),
         Command::BcEval(args) => bc_eval::run(&args).map(|_| ()),
         Command::CollectProbeData(args) => probe_data::run(&args).map(|_| ()),
@@ -142,6 +149,7 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::Report(args) => report::run(&args).map(|_| ()),
         Command::Merge(args) => merge::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
+        Command::Video(args) => video::run(&args).map(|_| ()),
     }
 }
 

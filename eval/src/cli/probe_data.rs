@@ -210,9 +210,9 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         jobs.retain(|j| sh.owns(j.id as usize));
     }
     // Sharded runs name their files (and meta) by shard, so that the folders of all shards can be joined.
-    let tag = args
-        .shard
-        .map_or(String::new(), |sh| format!("s{:03}of{:03}-", sh.index, sh.count));
+    let tag = args.shard.map_or(String::new(), |sh| {
+        format!("s{:03}of{:03}-", sh.index, sh.count)
+    });
 
     let meta_path = args.out.join(format!("{tag}meta.json"));
     if meta_path.exists() {

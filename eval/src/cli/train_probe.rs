@@ -14,8 +14,8 @@
 //!
 //! A sweep does not stop at a channel it cannot fit: features identical in every frame (layer 0's last token
 //! and, within one task, its language mean) are reported untrained without a fit, and a failed fit (the
-//! probe crate's PCA errors in `linalg.eigh` on data of lower rank than its component count, e.g. layer 0's
-//! language mean over two instructions) is a row with the first line of the error.
+//! probe crate's PCA returns `ProbeError::Rank` on data of lower rank than its component count, e.g. layer
+//! 0's language mean over two instructions) is a row with the first line of the error.
 //!
 //! Measured (same machine and date as `collect-probe-data`'s figures): a sweep over those 28 channels of
 //! 40 frames, paper MLP widths, 20 epochs, one libtorch thread: 66 s (2.5 s per channel, PCA and data

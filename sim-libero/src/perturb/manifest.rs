@@ -204,7 +204,9 @@ impl Manifest {
         if lo >= hi || hi > NUM_INIT_STATES {
             return Err(SimError::Config {
                 field: "manifest.init_states",
-                message: format!("[{lo}, {hi}) is not a non-empty range within [0, {NUM_INIT_STATES})"),
+                message: format!(
+                    "[{lo}, {hi}) is not a non-empty range within [0, {NUM_INIT_STATES})"
+                ),
             });
         }
         let mut seeds = SeedStream::new(config);

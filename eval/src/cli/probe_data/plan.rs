@@ -344,7 +344,10 @@ mod tests {
         let jobs = plan(&a, Suite::Spatial, &paths).unwrap();
         assert_eq!(jobs.len(), 2 * 3 * 2);
         let cats: BTreeSet<Category> = jobs.iter().map(|j| j.perturbation.category()).collect();
-        assert_eq!(cats, [Category::Camera, Category::Light].into_iter().collect());
+        assert_eq!(
+            cats,
+            [Category::Camera, Category::Light].into_iter().collect()
+        );
         for bad in ["warp", "none"] {
             a.categories = vec![bad.into()];
             let e = plan(&a, Suite::Spatial, &paths).unwrap_err().to_string();
