@@ -21,7 +21,22 @@
 //! probeact video --manifest demo-out/manifest.json --episode 1 --arm baseline --out ep1-base.gif
 //! ```
 //!
-//! Measured figures are in `eval/README.md` (section `probeact video`).
+//! ## Measured (2026-12-13, this 2-core Intel Xeon Processor, release build, load average 8–10 from other jobs)
+//!
+//! The scripted expert with the phantom-grasp fault on libero_spatial task 0, init 15, ProbeAct arm, 450
+//! steps, every step filmed at 256² (GIF 256×285, 451 frames, 18 MB):
+//!
+//! | render preset | wall | CPU (user) | per frame |
+//! |---|---|---|---|
+//! | robosuite (4× MSAA, default) | 316 s | 142 s | 654 ms rendering + drawing, 21 ms encoding |
+//! | `--fast-render` | 216 s | 79 s | 417 ms rendering + drawing, 24 ms encoding |
+//!
+//! The episode itself takes about 6 s of that: rendering is nearly all of it. Split over a 100-step run
+//! (same episode): rendering 248 ms (fast) / 395 ms (MSAA) per frame, drawing the marks and strip 0.1–0.2 ms,
+//! quantising and encoding 13–14 ms. `Env::render` draws both policy cameras and the hand camera is thrown
+//! away, so a one-camera render in sim-libero would about halve the frame cost. `--every 2` halves frames,
+//! time and file size (baseline arm of the same episode, 290 steps, 146 frames: 80 s wall). Peak memory
+//! 2.0 GB (libtorch and the GL context; `expert-eval` of the same episode: 1.4 GB).
 //!
 //! [`run_arm`]: crate::benchmark::run_arm
 
