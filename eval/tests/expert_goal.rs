@@ -44,3 +44,4 @@ fn the_stove_turns_on() {
     let (o, _) = run("turn_on_the_stove", 0);
     assert!(o.success, "{o:?}");
 }
+

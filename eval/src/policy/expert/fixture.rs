@@ -297,13 +297,17 @@ pub(super) struct FixtureHold {
     pub(super) out: Vector3<f64>,
     /// Joint value, wrist yaw and hand position when the fingers closed (knobs).
     pub(super) start: Option<(f64, f64, Point3<f64>)>,
+    /// Stage of a drawer's retreat: 0 backing off the handle, 1 rising, 2 going home.
+    pub(super) stage: u8,
+    /// Where the hand was when the skill was planned.
+    pub(super) home: Point3<f64>,
 }
 
 /// Finger span while the fingers go in over and under a drawer's bar (1.6 cm tall): 1.3 cm of air each side,
 /// and the lower finger stays clear of the table under a low drawer.
 pub(super) const FRONT_OPENING: f64 = 0.05;
 /// How far in front of the handle the fingers line up before going in.
-pub(super) const STANDOFF: f64 = 0.10;
+pub(super) const STANDOFF: f64 = 0.06;
 /// Past-threshold margins: metres for slides, radians for hinges.
 pub(super) const MARGIN: (f64, f64) = (0.015, 0.15);
 
@@ -389,6 +393,8 @@ impl ScriptedExpert {
                         orient: None,
                         out: Vector3::zeros(),
                         start: None,
+                        stage: 0,
+                        home: ee,
                     }
                 } else {
                     let out = j.axis * sign;
@@ -411,6 +417,8 @@ impl ScriptedExpert {
                         orient: Some(facing(&yawed(&r_ref, self.yaw), front)),
                         out: front,
                         start: None,
+                        stage: 0,
+                        home: ee,
                     }
                 };
                 self.fixture = Some(h);
@@ -510,8 +518,9 @@ impl ScriptedExpert {
                         Ok(act(to, cfg.slow, &yawed(&r_ref, self.yaw), 1.0))
                     }
                     _ => {
-                        let to = g + j.axis * sign * 0.03;
-                        Ok(act(to, cfg.slow, &orient, 1.0))
+                        // 5 cm ahead at full speed: the drawer's damping (50 N·s/m) sets the pace, not the hand.
+                        let to = g + j.axis * sign * 0.05;
+                        Ok(act(to, 1.0, &orient, 1.0))
                     }
                 }
             }
@@ -525,12 +534,40 @@ impl ScriptedExpert {
                 Ok(act(at, cfg.slow, &orient, -1.0))
             }
             Phase::Retreat => {
-                let back = match &hold {
-                    Some(h) if h.orient.is_some() => h.out * cfg.retreat_height,
-                    _ => Vector3::z() * cfg.retreat_height,
+                // Drawers: back off along the pull direction (the lower finger is under the bar), rise with
+                // the fingers turned down again, and go back to where the skill began, so that the next skill's
+                // straight approach does not sweep through the open drawer. Knobs: rise.
+                let front = hold.as_ref().is_some_and(|h| h.orient.is_some());
+                let stage = hold.as_ref().map_or(1, |h| if front { h.stage } else { 1 });
+                let home = hold.as_ref().map_or(ee, |h| h.home);
+                let (to, r_des) = match (&hold, stage) {
+                    (Some(h), 0) => (
+                        *self
+                            .hold_at
+                            .get_or_insert(ee + h.out * (0.5 * cfg.retreat_height)),
+                        orient,
+                    ),
+                    (_, 1) => (
+                        *self
+                            .hold_at
+                            .get_or_insert(ee + Vector3::z() * cfg.approach_height),
+                        yawed(&r_ref, self.yaw),
+                    ),
+                    _ => (
+                        Point3::new(home.x, home.y, home.z.max(ee.z)),
+                        yawed(&r_ref, self.yaw),
+                    ),
                 };
-                let to = *self.hold_at.get_or_insert(ee + back);
-                if (ee - to).norm() < cfg.pos_tol || timed_out {
+                // Home and roughly turned back is enough: the next skill's approach goes on from there.
+                let tol = if stage == 2 { 0.03 } else { cfg.pos_tol };
+                let there = (ee - to).norm() < tol || timed_out;
+                let turned = !front || angle_between(&r_cur, &r_des) < 0.3 || timed_out;
+                if there && turned && front && stage < 2 {
+                    if let Some(h) = self.fixture.as_mut() {
+                        h.stage += 1;
+                    }
+                    self.goto(Phase::Retreat);
+                } else if there && turned {
                     if t.holds(j.q) {
                         self.next_skill();
                     } else {
@@ -540,7 +577,7 @@ impl ScriptedExpert {
                         }
                     }
                 }
-                Ok(act(to, 1.0, &orient, -1.0))
+                Ok(act(to, 1.0, &r_des, -1.0))
             }
             Phase::Recover => {
                 let up = *self
