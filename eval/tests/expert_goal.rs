@@ -31,7 +31,6 @@ fn run(task: &str, init: usize) -> (probeact_eval::EpisodeOutcome, bool) {
 }
 
 #[test]
-#[ignore = "slow: a full libero_goal episode in a debug build"]
 fn the_middle_drawer_opens() {
     let (o, moved) = run("open_the_middle_drawer_of_the_cabinet", 0);
     assert!(moved, "the fingers never closed");
@@ -39,9 +38,43 @@ fn the_middle_drawer_opens() {
 }
 
 #[test]
-#[ignore = "slow: a full libero_goal episode in a debug build"]
 fn the_stove_turns_on() {
     let (o, _) = run("turn_on_the_stove", 0);
     assert!(o.success, "{o:?}");
 }
 
+#[test]
+fn a_drawer_region_goal_opens_the_drawer_first() {
+    use probeact_eval::policy::expert::fixture::JointGoal;
+    use probeact_eval::policy::expert::scene::{skills_for, Skill};
+    let paths = DataPaths::from_env();
+    let env = Env::new(
+        &paths,
+        Suite::Goal,
+        "open_the_top_drawer_and_put_the_bowl_inside",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let skills = skills_for(&env, &env.goal_atoms()).unwrap();
+    let [Skill::Articulate(open), Skill::PickPlace { object, atom, .. }] = skills.as_slice() else {
+        panic!("{skills:?}");
+    };
+    assert_eq!(open.goal, JointGoal::Open);
+    let site = env.scene.site("wooden_cabinet_1_top_region").unwrap();
+    assert_eq!(site.joints, vec![open.joint.clone()]);
+    assert_eq!((object.as_str(), *atom), ("akita_black_bowl_1", 0));
+    // The stove's knob: one joint, turned on.
+    let env = Env::new(
+        &paths,
+        Suite::Goal,
+        "turn_on_the_stove",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let skills = skills_for(&env, &env.goal_atoms()).unwrap();
+    let [Skill::Articulate(knob)] = skills.as_slice() else {
+        panic!("{skills:?}");
+    };
+    assert_eq!(knob.goal, JointGoal::TurnOn);
+    assert_eq!(knob.category, "flat_stove");
+}

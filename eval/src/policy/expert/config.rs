@@ -86,7 +86,7 @@ pub enum Phase {
     Descend,
     /// Fingers closing.
     Close,
-    /// Straight up to the carry height.
+    /// Straight up to the carry height; in a fixture skill, pulling, pushing or turning while holding on.
     Lift,
     /// Horizontally until the object is over the target.
     Carry,

@@ -558,10 +558,11 @@ impl ScriptedExpert {
                         yawed(&r_ref, self.yaw),
                     ),
                 };
-                // Home and roughly turned back is enough: the next skill's approach goes on from there.
+                // Near home is enough (the next approach goes on from there), but turned back fully: a pitched wrist
+                // left to the next approach can swing the arm into a bad posture.
                 let tol = if stage == 2 { 0.03 } else { cfg.pos_tol };
                 let there = (ee - to).norm() < tol || timed_out;
-                let turned = !front || angle_between(&r_cur, &r_des) < 0.3 || timed_out;
+                let turned = !front || angle_between(&r_cur, &r_des) < cfg.yaw_tol * 2.0 || timed_out;
                 if there && turned && front && stage < 2 {
                     if let Some(h) = self.fixture.as_mut() {
                         h.stage += 1;

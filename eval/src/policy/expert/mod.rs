@@ -10,6 +10,32 @@
 //!
 //! It reads the simulator directly (`Observation::privileged`), returns one action per call, and can be made
 //! to fail on purpose with an [`ExpertFault`].
+//!
+//! The goal suite's fixture atoms (`Open`/`Close` of a drawer region, `TurnOn`/`TurnOff` of a stove) are
+//! [`fixture`] skills: handle or knob fin and motion direction come from the joint (`xaxis`, `xanchor`, range)
+//! and the moving body's collision boxes, the stop from LIBERO's own threshold; `In(a, drawer region)` first
+//! opens the drawer ([`scene::skills_for`]).
+//!
+//! ## libero_goal, measured (2026-12-13, 2-core Intel Xeon, `probeact expert-eval --suite libero_goal
+//! --inits 0..10 --jobs 2`, release build; tasks 0 and 7 also on inits 0..50)
+//!
+//! | task | goal | before | after |
+//! |---|---|---|---|
+//! | 0 open the middle drawer | `Open` middle region | unsupported (error) | 10/10; 50/50 on 0..50, mean 78 actions |
+//! | 1 bowl on the stove | `On` | 9/10 | 9/10 |
+//! | 2 wine bottle on the cabinet | `On` | 10/10 | 10/10 |
+//! | 3 open the top drawer, bowl inside | `In` top region | 0/10 (drawer never opened) | 0/10: the drawer opens, then the bowl grasp fails |
+//! | 4 bowl on the cabinet | `On` | 10/10 | 10/10 |
+//! | 5 push the plate to the stove's front | `On` | unsupported (the plate has no collision geom) | unsupported |
+//! | 6 cream cheese in the bowl | `On` | 10/10 | 10/10 |
+//! | 7 turn on the stove | `TurnOn` | unsupported (error) | 10/10; 50/50 on 0..50, mean 111 actions |
+//! | 8 bowl on the plate | `On` | 5/10 | 5/10 |
+//! | 9 wine bottle on the rack | `On` | 10/10 | 10/10 |
+//!
+//! Task 3 fails after the drawer is open: the open top drawer overhangs the bowl (it stands partly under
+//! the drawer's bottom), and the hand coming down for a rim grasp meets the drawer or ends in a posture the
+//! controller cannot leave within the 300 actions. The pick-and-place rows are unchanged (same outcomes on
+//! the same episodes before and after).
 
 mod config;
 pub mod control;
