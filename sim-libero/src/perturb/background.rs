@@ -18,7 +18,13 @@ pub struct BackgroundPerturb {
     pub wall_texture: String,
 }
 
-/// The PNG textures the LIBERO assets ship, sorted by name.
+/// The PNG textures the LIBERO assets ship that can dress both the table and the walls, sorted by name.
+///
+/// Only square images qualify: the table top is a `type="cube"` texture, and MuJoCo refuses a cube texture
+/// whose image is not a whole number of square faces ("PNG size must be integer multiple of gridsize"). One
+/// shipped file, `table_light_wood.png` (509×339), is not; before this filter every background episode that
+/// drew it failed to build (found by the soak run, `results/soak-2026-12-13`). A file whose header cannot be
+/// read is an error naming it.
 pub fn shipped_textures(paths: &DataPaths) -> Result<Vec<String>> {
     let dir = DataPaths::require(paths.libero_assets().join("textures"))?;
     let entries = std::fs::read_dir(&dir).map_err(|source| SimError::Io {
@@ -31,7 +37,30 @@ pub fn shipped_textures(paths: &DataPaths) -> Result<Vec<String>> {
         .filter(|n| n.ends_with(".png"))
         .collect();
     names.sort();
-    Ok(names)
+    let mut square = Vec::with_capacity(names.len());
+    for n in names {
+        let (w, h) = png_size(&dir.join(&n))?;
+        if w == h {
+            square.push(n);
+        }
+    }
+    Ok(square)
+}
+
+/// Width and height from a PNG's header.
+fn png_size(path: &std::path::Path) -> Result<(u32, u32)> {
+    let file = std::fs::File::open(path).map_err(|source| SimError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .map_err(|e| SimError::Config {
+            field: "background.textures",
+            message: format!("{}: not a readable PNG: {e}", path.display()),
+        })?;
+    let info = reader.info();
+    Ok((info.width, info.height))
 }
 
 impl BackgroundPerturb {
@@ -85,5 +114,25 @@ mod tests {
             t.len() >= 30 && t.iter().any(|n| n == "light-gray-plaster.png"),
             "{t:?}"
         );
+    }
+
+    /// Regression: `table_light_wood.png` (509×339) as the table's cube texture made the scene fail to
+    /// compile; only square textures are drawn now.
+    #[test]
+    fn regression_non_square_texture_is_never_drawn() {
+        let paths = DataPaths::from_env();
+        if !paths.libero_assets().exists() {
+            eprintln!("skipped: LIBERO assets not installed");
+            return;
+        }
+        let t = shipped_textures(&paths).unwrap();
+        assert!(!t.iter().any(|n| n == "table_light_wood.png"), "{t:?}");
+        let dir = paths.libero_assets().join("textures");
+        for n in &t {
+            let (w, h) = png_size(&dir.join(n)).unwrap();
+            assert_eq!(w, h, "{n}");
+        }
+        let e = png_size(&dir.join("no_such.png")).unwrap_err().to_string();
+        assert!(e.contains("no_such.png"), "{e}");
     }
 }
