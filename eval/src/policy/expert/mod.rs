@@ -37,6 +37,7 @@
 //! controller cannot leave within the 300 actions. The pick-and-place rows are unchanged (same outcomes on
 //! the same episodes before and after).
 
+mod articulate;
 mod config;
 pub mod control;
 pub mod fixture;
@@ -84,7 +85,7 @@ pub struct ScriptedExpert {
     prev_width: Option<f64>,
     bias: Vector3<f64>,
     faulted: bool,
-    fixture: Option<fixture::FixtureHold>,
+    fixture: Option<articulate::FixtureHold>,
 }
 
 impl ScriptedExpert {
