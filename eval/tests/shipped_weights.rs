@@ -19,7 +19,7 @@ fn weights_dir() -> PathBuf {
 }
 
 fn manifest() -> serde_json::Value {
-    let p = weights_dir().join("bc_spatial.manifest.json");
+    let p = weights_dir().join("bc_spatial.safetensors.manifest.json");
     let text = std::fs::read_to_string(&p).expect("the manifest is committed beside the weights");
     serde_json::from_str(&text).expect("the manifest is JSON")
 }

@@ -13,7 +13,7 @@ use super::eval_cmd::{self, EvalArgs, PolicyKind};
 use super::report::{self, ReportArgs};
 use crate::error::EvalError;
 
-/// The shipped policy weights (f16, see `eval/weights/bc_spatial.manifest.json`).
+/// The shipped policy weights (f16, see `eval/weights/bc_spatial.safetensors.manifest.json`).
 pub const SHIPPED_WEIGHTS: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/weights/bc_spatial.safetensors"

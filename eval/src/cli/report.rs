@@ -105,40 +105,28 @@ pub fn run(args: &ReportArgs) -> Result<String, EvalError> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::benchmark::record::InterventionStats;
-    use crate::benchmark::PerceptionSource;
+    use crate::benchmark::{EpisodeSpec, PerceptionSource};
 
     fn synthetic(id: usize, arm: Arm, success: bool) -> EpisodeRecord {
-        EpisodeRecord {
+        let spec = EpisodeSpec {
             id,
-            arm,
-            suite: "libero_object".into(),
-            task: "t".into(),
-            task_index: 0,
             init: id,
+            seed: id as u64,
             category: "camera".into(),
             level: 2,
-            seed: id as u64,
             split: "synthetic".into(),
-            perception: PerceptionSource::Probe,
+        };
+        EpisodeRecord {
+            task_index: 0,
             success,
             steps: 10,
             queries: 1,
-            error: None,
             instruction: "i".into(),
             subtasks: 1,
-            placed: 0,
-            events: Vec::new(),
-            first_close: None,
-            probe_error_mean: None,
-            attempts: Vec::new(),
-            zones: Vec::new(),
-            id_switches: 0,
-            intervention: InterventionStats::default(),
-            final_eef: None,
             wall_s: 0.1,
             chain_us: 1.0,
             policy_us: 100.0,
+            ..EpisodeRecord::empty(&spec, arm, "libero_object", "t", PerceptionSource::Probe)
         }
     }
 

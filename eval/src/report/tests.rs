@@ -9,41 +9,37 @@ use super::chain::{confusion, overhead_table, table3};
 use super::pairing::pair;
 use super::success::{category_counts, table1, table4};
 use super::*;
-use crate::benchmark::record::{FirstClose, GraspAttempt, InterventionStats};
-use crate::benchmark::PerceptionSource;
+use crate::benchmark::record::{FirstClose, GraspAttempt};
+use crate::benchmark::{EpisodeSpec, PerceptionSource};
 
 /// A synthetic record: a failure with no close, 300 steps, everything else empty.
 pub(super) fn synthetic(id: usize, arm: Arm, category: &str, success: bool) -> EpisodeRecord {
-    EpisodeRecord {
+    let spec = EpisodeSpec {
         id,
-        arm,
-        suite: "libero_spatial".into(),
-        task: format!("task{}", id % 3),
-        task_index: id % 3,
         init: id,
+        seed: 1000 + id as u64,
         category: category.into(),
         level: 1,
-        seed: 1000 + id as u64,
         split: "synthetic".into(),
-        perception: PerceptionSource::Probe,
+    };
+    EpisodeRecord {
+        task_index: id % 3,
         success,
         steps: if success { 100 } else { 300 },
         queries: 30,
-        error: None,
         instruction: "pick up the bowl and place it on the plate".into(),
         subtasks: 1,
         placed: usize::from(success),
-        events: Vec::new(),
-        first_close: None,
-        probe_error_mean: None,
-        attempts: Vec::new(),
-        zones: Vec::new(),
-        id_switches: 0,
-        intervention: InterventionStats::default(),
-        final_eef: None,
         wall_s: 1.0,
         chain_us: 50.0,
         policy_us: 5000.0,
+        ..EpisodeRecord::empty(
+            &spec,
+            arm,
+            "libero_spatial",
+            &format!("task{}", id % 3),
+            PerceptionSource::Probe,
+        )
     }
 }
 
