@@ -31,24 +31,30 @@ V=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 B=/tmp/bin/probeact
 S=${SUITE:-libero_spatial}
 P=${P:-15}
-nvidia-smi -L; nproc; free -g | head -2
+nvidia-smi -L; OMP_NUM_THREADS= nproc; free -g | head -2
 el "setup done ($("$B" --version))"
 # Runs "$@" once per shard i/P in the background with {} replaced by i, logs to /tmp/log-<name>-i; waits.
 shards() {
   local name=$1 limit=$2; shift 2
+  local pids=()
   for i in $(seq 0 $((P - 1))); do
     timeout "$limit" "${@//\{\}/$i}" > "/tmp/log-$name-$i" 2>&1 &
+    pids+=($!)
   done
-  wait
+  wait "${pids[@]}"
   tail -n 2 /tmp/log-$name-* | grep -v '^$' | head -n 40
 }
 
+# Waits name their PIDs: a bare `wait` also waits for the `tee` of the log's process substitution (bash >= 5.1),
+# which never exits (the first device run hung there for its whole 600 s).
 if [ "${STAGE:-train}" = train ]; then
+  pids=() epids=()
   for t in $(seq 0 9); do
     timeout "${COLLECT_S:-190}" "$B" collect-demos --suite "$S" --tasks "$t" --demos "${DEMOS:-50}" \
       --out "/tmp/demos/t$t" --quiet > "/tmp/log-collect-$t" 2>&1 &
+    pids+=($!)
   done
-  wait
+  wait "${pids[@]}"
   el "collect: $(cat /tmp/demos/t*/episodes.jsonl | wc -l) demonstrations"
   "$B" merge-demos --out /tmp/demos/all /tmp/demos/t[0-9]
   el "merge rc=$? $(du -sh /tmp/demos/all | cut -f1)"
@@ -63,8 +69,9 @@ if [ "${STAGE:-train}" = train ]; then
   for t in $(seq 0 9); do
     timeout "${EVAL_S:-100}" "$B" bc-eval --weights "$OUT/bc.safetensors" --suite "$S" --tasks "$t" \
       --inits "${EVAL_INITS:-0..6}" --out "/tmp/eval-$t.jsonl" --quiet > "/tmp/log-eval-$t" 2>&1 &
+    epids+=($!)
   done
-  wait
+  wait "${epids[@]}"
   cat /tmp/eval-*.jsonl > "$OUT/eval.jsonl"
   el "bc-eval: $(grep -c '"success":true' "$OUT/eval.jsonl") / $(wc -l < "$OUT/eval.jsonl") successes"
 else

@@ -62,9 +62,14 @@
 //!
 //! ## Status of the shipped weights
 //!
-//! None are committed yet: no GPU machine could be started in the session that wrote this (every start was
-//! refused until its device time ran out), so nominal success is not measured. `tools/bc_gpu/` holds the
-//! one-call recipe (collect on 15 workers, train with a time budget, evaluate on init states 0..25).
+//! `eval/weights/bc_spatial.safetensors` (f16, sha256 `d6576f91…a3ee`; manifest beside it), trained on an
+//! NVIDIA H100 on 2026-12-14 by `tools/bc_gpu/run.sh STAGE=train`: 442 scripted-expert demonstrations in
+//! nominal libero_spatial scenes around init states 25–49 (collection cut at 190 s, so tasks 4, 6, 8 and 9 got
+//! 21, 41, 48 and 32 of their 50), 4,906 steps of batch 256 in 341 s at ~3,600 frames/s, final L1 0.073 train,
+//! 0.072 validation. `bc-eval` on the held-out init states 0–5 of every task: **41/60 (68 %)**, per task
+//! 5, 6, 6, 6, 0, 6, 4, 5, 2, 1 of 6; the weakest tasks are the ones with the fewest demonstrations. The first
+//! shipped weights (39 demonstrations, 2026-12-13) reached 10/20. The same data trained for 250 s (2,236 steps)
+//! gave 32/60.
 
 pub mod adamw;
 pub mod config;
