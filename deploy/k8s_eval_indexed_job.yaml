@@ -29,7 +29,6 @@ spec:
                     "--manifest", "/data/manifest.json",
                     "--weights", "/opt/probeact/eval/weights/bc_spatial.safetensors",
                     "--probe", "/opt/probeact/eval/weights/probe_spatial.safetensors",
-                    "--probe-layer", "1",
                     "--shard-count", "16", "--jobs", "4", "--quiet",
                     "--out", "/data/results/shard-$(JOB_COMPLETION_INDEX).jsonl"]
           resources:

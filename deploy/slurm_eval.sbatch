@@ -17,5 +17,5 @@ OUTDIR=${2:?results directory}
 mkdir -p "$OUTDIR"
 # PROBEACT_DEPS must point at a ./setup.sh-populated .deps folder visible on the compute nodes.
 exec probeact eval --manifest "$MANIFEST" --weights "${WEIGHTS:-eval/weights/bc_spatial.safetensors}" \
-  --probe "${PROBE:-eval/weights/probe_spatial.safetensors}" --probe-layer "${PROBE_LAYER:-1}" \
+  --probe "${PROBE:-eval/weights/probe_spatial.safetensors}" ${PROBE_LAYER:+--probe-layer "$PROBE_LAYER"} \
   --jobs "${SLURM_CPUS_PER_TASK:-1}" --out "$OUTDIR/shard-${SLURM_ARRAY_TASK_ID}.jsonl" --quiet "${@:3}"

@@ -26,7 +26,7 @@ fn args(out: PathBuf, every: usize) -> VideoArgs {
         expert_grasp_offset: Some(vec![0.06, 0.0, 0.0]),
         oracle: false,
         probe: None,
-        probe_layer: 1,
+        probe_layer: None,
         config: None,
         suite: "libero_spatial".into(),
         task: "0".into(),

@@ -42,9 +42,9 @@ pub struct DemoArgs {
     /// Probe file (hidden-state layer in `--probe-layer`).
     #[arg(long, default_value = SHIPPED_PROBE)]
     pub probe: PathBuf,
-    /// Hidden-state layer the probe reads.
-    #[arg(long, default_value_t = 1)]
-    pub probe_layer: usize,
+    /// Hidden-state layer the probe reads (default: the layer the probe file records).
+    #[arg(long)]
+    pub probe_layer: Option<usize>,
     /// Use the simulator oracle instead of the probe.
     #[arg(long)]
     pub oracle: bool,

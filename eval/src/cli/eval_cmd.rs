@@ -115,15 +115,15 @@ pub struct EvalArgs {
     /// BcPolicy weights.
     #[arg(long)]
     pub weights: Option<PathBuf>,
-    /// Probe file (from `train-probe`); its layer must match `--probe-layer`.
+    /// Probe file (from `train-probe`); it records the layer it was trained on, which the chain then reads.
     #[arg(long)]
     pub probe: Option<PathBuf>,
     /// Feed the chain the simulator's true object positions instead of a probe (an oracle; not the method).
     #[arg(long)]
     pub oracle: bool,
-    /// Hidden-state layer the probe reads.
-    #[arg(long, default_value_t = 0)]
-    pub probe_layer: usize,
+    /// Hidden-state layer the probe reads (default: the layer the probe file records; given, it must agree).
+    #[arg(long)]
+    pub probe_layer: Option<usize>,
     /// Intervention config (TOML; `probeact config --defaults` prints every key).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -172,6 +172,31 @@ pub struct EvalSummary {
     pub written: Vec<EpisodeRecord>,
     /// Records that were already in the file.
     pub resumed: usize,
+}
+
+/// The hidden-state layer the probe in `path` reads: the layer its file records (`train-probe` writes it),
+/// checked against `flag` (`--probe-layer`) when both are given. A probe fed another layer's hidden state
+/// would run without complaint (every layer has the same width) and predict garbage, so a disagreement is an
+/// error; a file without a recorded layer needs the flag.
+pub fn resolve_probe_layer(path: &Path, flag: Option<usize>) -> Result<usize, EvalError> {
+    let probe = TrainedProbe::load(path, tch::Device::Cpu)?;
+    let recorded = probe.config().layer.map(|l| l as usize);
+    match (recorded, flag) {
+        (Some(l), None) => Ok(l),
+        (None, Some(f)) => Ok(f),
+        (Some(l), Some(f)) if l == f => Ok(l),
+        (Some(l), Some(f)) => Err(EvalError::Config {
+            field: "--probe-layer".into(),
+            reason: format!(
+                "{} was trained on layer {l}, but --probe-layer says {f} (leave the flag out to use the probe's own)",
+                path.display()
+            ),
+        }),
+        (None, None) => Err(EvalError::Config {
+            field: "--probe-layer".into(),
+            reason: format!("{} records no layer: give --probe-layer", path.display()),
+        }),
+    }
 }
 
 /// Parses `--arms`.
@@ -239,6 +264,10 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
             reason: "--policy bc needs a weight file".into(),
         });
     }
+    let probe_layer = match (&args.probe, perception) {
+        (Some(p), PerceptionSource::Probe) => resolve_probe_layer(p, args.probe_layer)?,
+        _ => args.probe_layer.unwrap_or(0),
+    };
     let shard = Shard::resolve(args.shard, args.shard_count)?;
     let (mut results, old) = Results::open::<EpisodeRecord>(&args.out)?;
     let done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
@@ -246,7 +275,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     let run_config = RunConfig {
         max_steps: args.max_steps,
         actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
-        probe_layer: args.probe_layer,
+        probe_layer,
         perception,
         privileged_flush_target: true,
     };

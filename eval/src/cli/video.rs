@@ -59,7 +59,7 @@ use self::film::Film;
 use self::overlay::Marks;
 use self::setup::{cfg, policy, target};
 use super::demo::{SHIPPED_PROBE, SHIPPED_WEIGHTS};
-use super::eval_cmd::{arms, PolicyKind};
+use super::eval_cmd::{arms, resolve_probe_layer, PolicyKind};
 use crate::benchmark::{run_arm_observed, EpisodeRecord, PerceptionSource, RunConfig};
 use crate::episode::episode_seed;
 use crate::error::EvalError;
@@ -93,9 +93,9 @@ pub struct VideoArgs {
     /// Probe file (default: the shipped probe; without it the oracle perceives, with a note).
     #[arg(long, conflicts_with = "oracle")]
     pub probe: Option<PathBuf>,
-    /// Hidden-state layer the probe reads.
-    #[arg(long, default_value_t = 1)]
-    pub probe_layer: usize,
+    /// Hidden-state layer the probe reads (default: the layer the probe file records).
+    #[arg(long)]
+    pub probe_layer: Option<usize>,
     /// Intervention config (TOML; `probeact config --defaults`).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -260,7 +260,11 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     let run = RunConfig {
         max_steps,
         actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
-        probe_layer: args.probe_layer,
+        probe_layer: if oracle {
+            args.probe_layer.unwrap_or(0)
+        } else {
+            resolve_probe_layer(&probe_path, args.probe_layer)?
+        },
         perception: if oracle {
             PerceptionSource::Oracle
         } else {
