@@ -28,42 +28,11 @@ cat /tmp/bc_bundle.strace.demos /tmp/bc_bundle.strace.bench | grep -o "\"$ROOT/.
   | grep -v -e '/libtorch/' -e '/mujoco/lib/' -e '/nvidia/' | while read -r f; do [ -f "$f" ] && echo "${f#$ROOT/.deps/}"; done \
   > /tmp/bc_bundle.files
 rm -f .bcdev/deps.tar.gz .bcdev/probeact .bcdev/libmujoco.so.*
-# Background textures: every scene with a background perturbation reads the header of each shipped texture (to
-# keep the square ones), so the trace names all 35 (36 MB, over the carry limit) though the benchmark loads only a
-# few. A texture opened exactly as often as table_light_wood.png (non-square, so only ever header-read) is never
-# loaded: it travels as a header stub (its chunks up to the first IDAT, an empty IDAT, IEND), which keeps the
-# directory listing, and with it the seeded texture draws, identical to this machine's.
-rm -rf /tmp/bc_bundle_stage && mkdir -p /tmp/bc_bundle_stage
-python3 - "$ROOT/.deps" /tmp/bc_bundle_stage /tmp/bc_bundle.strace.demos /tmp/bc_bundle.strace.bench <<'PY'
-import collections, os, re, shutil, struct, sys, zlib
-deps, stage, traces = sys.argv[1], sys.argv[2], sys.argv[3:]
-tex = "libero/assets/textures/"
-opens = collections.Counter()
-for t in traces:
-    for m in re.finditer(r'"' + re.escape(deps) + "/" + re.escape(tex) + r'([^"/]+\.png)"', open(t).read()):
-        opens[m.group(1)] += 1
-header_only = opens.get("table_light_wood.png", 0)
-stubbed = []
-for name, n in sorted(opens.items()):
-    if header_only == 0 or n != header_only:
-        continue
-    data = open(os.path.join(deps, tex, name), "rb").read()
-    at, out = 8, [data[:8]]
-    while at < len(data):
-        length, kind = struct.unpack(">I4s", data[at:at + 8])
-        if kind == b"IDAT":
-            break
-        out.append(data[at:at + 12 + length]); at += 12 + length
-    for kind in (b"IDAT", b"IEND"):
-        out.append(struct.pack(">I4sI", 0, kind, zlib.crc32(kind)))
-    os.makedirs(os.path.join(stage, tex), exist_ok=True)
-    open(os.path.join(stage, tex, name), "wb").write(b"".join(out)); stubbed.append(tex + name)
-open(os.path.join(stage, "STUBBED"), "w").write("".join(n + "\n" for n in stubbed))
-print(f"textures: {len(opens)} opened, {len(stubbed)} header-only (stubbed)", file=sys.stderr)
-PY
-grep -vxF -f /tmp/bc_bundle_stage/STUBBED /tmp/bc_bundle.files > /tmp/bc_bundle.whole || true
-(cd .deps && tar cf /tmp/bc_bundle.tar -T /tmp/bc_bundle.whole)
-[ -s /tmp/bc_bundle_stage/STUBBED ] && (cd /tmp/bc_bundle_stage && tar rf /tmp/bc_bundle.tar -T STUBBED)
+# The benchmark manifest travels too: `probeact manifest` draws background textures from the files in
+# assets/textures/, and the bundle holds only those the benchmark loads, so a manifest built on the device
+# would differ from this one.
+cp /tmp/bc_bundle_manifest.json .bcdev/manifest.json
+(cd .deps && tar cf /tmp/bc_bundle.tar -T /tmp/bc_bundle.files)
 xz -T2 -6 < /tmp/bc_bundle.tar > .bcdev/deps.tar.xz && rm /tmp/bc_bundle.tar
 xz -T2 -6 -c /tmp/bc_bundle_probeact > .bcdev/probeact.xz
 xz -T2 -6 -c .deps/mujoco/lib/libmujoco.so.3.* > .bcdev/libmujoco.so.xz

@@ -94,10 +94,11 @@ PY
 )
   el "best probe: $BEST (layer $LAYER)"
   cp "/tmp/sweep/$BEST" "$OUT/probe.safetensors"
-  "$B" manifest --out /tmp/manifest.json
+  # The manifest built beside the bundle (a device-built one would draw from the bundled textures only).
+  cp .bcdev/manifest.json /tmp/manifest.json
   mkdir -p /tmp/bench
   shards bench "${BENCH_S:-240}" "$B" eval --manifest /tmp/manifest.json --weights "$W" \
-    --probe "$OUT/probe.safetensors" --probe-layer "$LAYER" --shard "{}/$P" --out "/tmp/bench/r{}.jsonl" \
+    --probe "$OUT/probe.safetensors" --shard "{}/$P" --out "/tmp/bench/r{}.jsonl" \
     --trace /tmp/bench/traces --quiet
   "$B" merge --manifest /tmp/manifest.json --out "$OUT/results.jsonl" --allow-missing --results /tmp/bench/r*.jsonl
   el "bench merge rc=$? $(wc -l < "$OUT/results.jsonl") records"
