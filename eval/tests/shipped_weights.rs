@@ -107,3 +107,28 @@ fn shipped_policy_loads_and_acts() {
         assert!(h.data().iter().all(|v| v.is_finite()));
     }
 }
+
+/// The shipped probe (`eval/weights/probe_spatial.safetensors`, the Table 5 sweep's best channel): the file its
+/// manifest describes, trained on the shipped weights' hidden states, loads, and records the layer `eval` and
+/// `demo` then read.
+#[test]
+fn shipped_probe_matches_its_manifest_and_records_its_layer() {
+    let dir = weights_dir();
+    let text = std::fs::read_to_string(dir.join("probe_spatial.safetensors.manifest.json"))
+        .expect("the probe's manifest is committed beside it");
+    let m: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let path = dir.join("probe_spatial.safetensors");
+    let (sha, size) = sha256_file(&path).unwrap();
+    assert_eq!(m["sha256"].as_str(), Some(sha.as_str()), "sha256");
+    assert_eq!(m["size_bytes"].as_u64(), Some(size), "size_bytes");
+    assert_eq!(
+        m["data"]["weights_sha256"].as_str(),
+        manifest()["sha256"].as_str(),
+        "trained on the shipped policy's hidden states"
+    );
+    assert!(m["shipped"]["reason"].as_str().is_some_and(|r| !r.is_empty()));
+    let layer = probeact_eval::cli::eval_cmd::resolve_probe_layer(&path, None).unwrap();
+    assert_eq!(m["channel"]["layer"].as_u64(), Some(layer as u64), "layer");
+    let model: BcConfig = serde_json::from_value(manifest()["model"].clone()).unwrap();
+    assert!(layer <= model.layers, "a layer the policy exposes");
+}
