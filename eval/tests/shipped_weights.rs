@@ -126,7 +126,9 @@ fn shipped_probe_matches_its_manifest_and_records_its_layer() {
         manifest()["sha256"].as_str(),
         "trained on the shipped policy's hidden states"
     );
-    assert!(m["shipped"]["reason"].as_str().is_some_and(|r| !r.is_empty()));
+    assert!(m["shipped"]["reason"]
+        .as_str()
+        .is_some_and(|r| !r.is_empty()));
     let layer = probeact_eval::cli::eval_cmd::resolve_probe_layer(&path, None).unwrap();
     assert_eq!(m["channel"]["layer"].as_u64(), Some(layer as u64), "layer");
     let model: BcConfig = serde_json::from_value(manifest()["model"].clone()).unwrap();
