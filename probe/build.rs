@@ -3,12 +3,18 @@
 //!
 //! `LIBTORCH` comes from `.cargo/config.toml` (`[env]`, relative to the checkout); without it we fall back to
 //! `<crate>/../.deps/libtorch`, where `setup.sh` puts it.
+//!
+//! Only with the `torch` feature (`CARGO_FEATURE_TORCH`): without it nothing links libtorch, and the crate
+//! builds where there is none.
 
 use std::path::PathBuf;
 
 fn main() {
-    println!("cargo:rerun-if-env-changed=LIBTORCH");
     println!("cargo:rerun-if-changed=build.rs");
+    if std::env::var_os("CARGO_FEATURE_TORCH").is_none() {
+        return;
+    }
+    println!("cargo:rerun-if-env-changed=LIBTORCH");
     let root = match std::env::var_os("LIBTORCH") {
         Some(dir) => PathBuf::from(dir),
         None => {

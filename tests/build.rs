@@ -1,5 +1,5 @@
 //! Embeds rpaths to `libmujoco.so` and libtorch's libraries into this package's *test* binaries only
-//! (`tests/bad_files.rs` loads scenes and weight files through sim-libero, probe and eval; cargo applies a
+//! (`tests/bad_files/` loads scenes and weight files through sim-libero, probe and eval; cargo applies a
 //! dependency's `rustc-link-arg` only to that dependency's own targets). The library, the other tests and the
 //! benches link neither.
 //!

@@ -6,7 +6,8 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Tokenizer};
-use probeact_eval::{Observation, Policy};
+use probeact_eval::libero::observation;
+use probeact_eval::policy::Policy;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;
 use std::hint::black_box;
@@ -49,23 +50,19 @@ fn act(c: &mut Criterion) {
         gripper_width: 0.04,
         objects: BTreeMap::new(),
     };
-    let obs = Observation {
-        state: &state,
-        images: Some(&images),
-        privileged: None,
-    };
     let instruction =
         "pick up the black bowl between the plate and the ramekin and place it on the plate";
+    let obs = observation(&state, Some(&images), instruction);
     let mut g = c.benchmark_group("bc_act_cpu_1_thread");
     g.sample_size(20);
     g.bench_function("act + hidden states of 7 layers", |b| {
-        b.iter(|| black_box(policy.act(&obs, instruction).map(|o| o.actions.len())))
+        b.iter(|| black_box(policy.act(&obs).map(|o| o.actions.len())))
     });
     if let Err(e) = policy.set_hidden_layers(Vec::new()) {
         panic!("{e}");
     }
     g.bench_function("act, no hidden states", |b| {
-        b.iter(|| black_box(policy.act(&obs, instruction).map(|o| o.actions.len())))
+        b.iter(|| black_box(policy.act(&obs).map(|o| o.actions.len())))
     });
     g.finish();
 }

@@ -7,7 +7,8 @@
 
 use probeact_eval::episode::{episode_seed, run_episode, EpisodeConfig};
 use probeact_eval::policy::expert::{Phase, ScriptedExpert};
-use probeact_eval::{Observation, Policy, PolicyError, PolicyOutput};
+use probeact_eval::policy::{Observation, Policy, PolicyOutput, Privileged};
+use probeact_eval::PolicyError;
 use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};
 
 struct Traced {
@@ -18,17 +19,25 @@ struct Traced {
 }
 
 impl Policy for Traced {
-    fn act(
+    fn act(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        self.inner.act(obs)
+    }
+
+    fn act_privileged(
         &mut self,
         obs: &Observation<'_>,
-        instruction: &str,
+        world: &dyn Privileged,
     ) -> Result<PolicyOutput, PolicyError> {
-        let out = self.inner.act(obs, instruction)?;
+        let out = self.inner.act_privileged(obs, world)?;
         let phase = self.inner.phase();
+        let Some(env) = world.as_any().downcast_ref::<Env>() else {
+            return Ok(out);
+        };
+        let state = env.observation();
         if self.last != Some(phase) || self.all {
             if self.all {
-                println!("     q {:.3?}", obs.state.arm_qpos);
-                if let Some(env) = obs.privileged {
+                println!("     q {:.3?}", state.arm_qpos);
+                {
                     let m = env.model();
                     let name = |g: i32| {
                         usize::try_from(g)
@@ -51,8 +60,7 @@ impl Policy for Traced {
                     }
                 }
             }
-            let objs: Vec<String> = obs
-                .state
+            let objs: Vec<String> = state
                 .objects
                 .iter()
                 .take(3)
@@ -63,10 +71,10 @@ impl Policy for Traced {
                 self.step,
                 phase,
                 self.inner.skill_index(),
-                obs.state.eef_pos[0],
-                obs.state.eef_pos[1],
-                obs.state.eef_pos[2],
-                obs.state.gripper_width,
+                state.eef_pos[0],
+                state.eef_pos[1],
+                state.eef_pos[2],
+                state.gripper_width,
                 objs.join(" ")
             );
             if phase == Phase::Approach {

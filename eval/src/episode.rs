@@ -1,11 +1,14 @@
-//! One LIBERO episode under OpenVLA-OFT's protocol (`experiments/robot/libero/run_libero_eval.py`): reset to
-//! an init state, [`NUM_WAIT_ACTIONS`] no-op actions while the objects settle, then the policy, whose chunk is
-//! executed in full before it is asked again, until the goal holds (checked after every policy action) or
-//! `max_steps` policy actions have run.
+//! One LIBERO episode of a policy alone, under OpenVLA-OFT's protocol (`run_libero_eval.py`): reset to an init
+//! state, [`NUM_WAIT_ACTIONS`] no-op actions while the objects settle, then the policy, whose chunk is executed
+//! in full before it is asked again, until the goal holds (checked after every policy action) or `max_steps`
+//! policy actions have run. The loop itself is `probeact_loop::run_episode` over a [`LiberoEnv`]; this is
+//! its binding for the nominal commands (`bc-eval`, `expert-eval`, `collect-demos`).
 
 use crate::error::EvalError;
-use crate::policy::{Observation, Policy, PolicyOutput};
-use probeact_sim_libero::suite::{NUM_WAIT_ACTIONS, WAIT_ACTION};
+use crate::libero::LiberoEnv;
+use crate::policy::{Policy, PolicyOutput};
+use probeact_loop::{BoxError, Observer, StepView};
+use probeact_sim_libero::suite::NUM_WAIT_ACTIONS;
 use probeact_sim_libero::{Env, StepResult, Suite};
 use serde::{Deserialize, Serialize};
 
@@ -60,61 +63,47 @@ pub fn episode_seed(base: u64, task: usize, init: usize) -> u64 {
 
 /// Runs one episode of `env`'s task from init state `init`; `on_step` sees every policy action's result with
 /// the output it came from.
+///
+/// # Errors
+/// The simulator's or the policy's, naming what failed.
 pub fn run_episode(
     env: &mut Env,
     policy: &mut dyn Policy,
     init: usize,
     seed: u64,
     config: &EpisodeConfig,
-    mut on_step: impl FnMut(&StepResult, &PolicyOutput),
+    on_step: impl FnMut(&StepResult, &PolicyOutput),
 ) -> Result<EpisodeOutcome, EvalError> {
     let suite: Suite = env.task.suite;
-    let max_steps = config.max_steps.unwrap_or_else(|| suite.max_steps());
-    let instruction = env.task.language.clone();
-    policy.reset();
-    let mut last = env.reset(init, seed)?;
-    for _ in 0..config.wait_actions {
-        last = env.step(&WAIT_ACTION)?;
-    }
-    let (mut steps, mut queries, mut success) = (0, 0, false);
-    'episode: while steps < max_steps {
-        let out = {
-            let obs = Observation::from_env(env, &last.observation);
-            let obs = if config.unprivileged {
-                obs.unprivileged()
-            } else {
-                obs
-            };
-            policy.act(&obs, &instruction)?
-        };
-        queries += 1;
-        if out.actions.is_empty() {
-            return Err(EvalError::Shape {
-                what: "policy output".into(),
-                expected: "at least one action".into(),
-                got: "0".into(),
-            });
-        }
-        for a in &out.actions {
-            last = env.step(a)?;
-            steps += 1;
-            on_step(&last, &out);
-            if last.success {
-                success = true;
-                break 'episode;
-            }
-            if steps >= max_steps {
-                break;
-            }
-        }
-    }
+    let task = env.task.index;
+    let loop_config = probeact_loop::EpisodeConfig {
+        wait_actions: config.wait_actions,
+        max_steps: config.max_steps.unwrap_or_else(|| suite.max_steps()),
+        actions_per_query: None,
+        privileged_policy: !config.unprivileged,
+        ..probeact_loop::EpisodeConfig::default()
+    };
+    let mut world = LiberoEnv::reset(env, init, seed)?;
+    let mut observer = EachStep(on_step);
+    let ep = probeact_loop::run_episode(&mut world, policy, None, &loop_config, &mut observer)
+        .into_result()?;
     Ok(EpisodeOutcome {
         suite: suite.name().to_string(),
-        task: env.task.index,
+        task,
         init,
         seed,
-        success,
-        steps,
-        queries,
+        success: ep.success,
+        steps: ep.steps,
+        queries: ep.queries,
     })
+}
+
+/// A closure over each step's simulator result, as an [`Observer`].
+struct EachStep<F>(F);
+
+impl<F: FnMut(&StepResult, &PolicyOutput)> Observer<LiberoEnv<'_>> for EachStep<F> {
+    fn on_step(&mut self, env: &mut LiberoEnv<'_>, view: &StepView<'_>) -> Result<(), BoxError> {
+        (self.0)(env.last(), view.output);
+        Ok(())
+    }
 }

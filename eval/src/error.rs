@@ -1,7 +1,11 @@
-//! The crate's one error type. [`PolicyError`] (what [`crate::Policy::act`] returns) is this same enum, so a
-//! policy failure and an episode failure travel through one `?`.
+//! The crate's one error type, [`EvalError`]: the simulator's, libtorch's and the files' errors, and the
+//! robot-neutral layer's [`LoopError`] (policies, the OpenVLA-OFT client, the loop) inside [`EvalError::Loop`].
+//! A policy implemented here returns a [`LoopError`]; [`EvalError::into_policy_error`] makes one from this
+//! crate's errors, boxing what the loop's type does not name.
 
 use std::path::PathBuf;
+
+use probeact_loop::LoopError;
 
 /// Everything that can go wrong in `probeact-eval`: each variant says what and where.
 #[derive(Debug, thiserror::Error)]
@@ -10,6 +14,9 @@ pub enum EvalError {
     /// The simulator refused something (a task, an init state, an action).
     #[error("simulator: {0}")]
     Sim(#[from] probeact_sim_libero::SimError),
+    /// The robot-neutral layer: a policy, the policy server, the episode loop, the intervention config.
+    #[error(transparent)]
+    Loop(#[from] LoopError),
     /// A hidden state could not be built.
     #[error("hidden state: {0}")]
     Hidden(#[from] probeact_probe::ProbeError),
@@ -28,49 +35,6 @@ pub enum EvalError {
         policy: &'static str,
         /// What it was asked to do.
         what: String,
-    },
-    /// The policy server could not be reached or answered with an HTTP error.
-    #[error("policy server {url}: {message}")]
-    Transport {
-        /// The endpoint.
-        url: String,
-        /// What failed (connection refused, timeout, HTTP status, ...).
-        message: String,
-    },
-    /// The policy server stayed unreachable or kept failing transiently (connection refused or reset, timeouts,
-    /// HTTP 5xx/408/429) through every attempt the retry budget allows (`RemoteVlaConfig::max_retries`). The
-    /// episode that needed the answer is recorded as errored with this message; the run goes on.
-    #[error(
-        "policy server {url} unavailable: {last} (gave up after {attempts} attempts{})",
-        earlier_faults(.earlier)
-    )]
-    Unavailable {
-        /// The endpoint.
-        url: String,
-        /// Attempts made, the last included (`max_retries + 1`).
-        attempts: u32,
-        /// What the last attempt ran into.
-        last: String,
-        /// The distinct faults of the earlier attempts that differ from `last`, in first-seen order (a server
-        /// that was refusing, then answered 500, says so).
-        earlier: Vec<String>,
-    },
-    /// The policy server answered the string `"error"` (OpenVLA-OFT's deploy server does so, with HTTP 200, on
-    /// any exception while it computes an action).
-    #[error("policy server {url} reported an error while computing the action (reply \"error\")")]
-    ServerError {
-        /// The endpoint.
-        url: String,
-    },
-    /// The reply of a policy server does not follow the protocol.
-    #[error("malformed reply from {url} at {field}: {message}")]
-    Protocol {
-        /// The endpoint.
-        url: String,
-        /// Where in the reply (a JSON path such as `actions[3]` or `hidden_states.shape`).
-        field: String,
-        /// What is wrong.
-        message: String,
     },
     /// A number that must be finite is NaN or infinite.
     #[error("non-finite value in {what} at index {index}")]
@@ -134,28 +98,24 @@ pub enum EvalError {
     },
 }
 
-/// What a [`crate::Policy`] returns on failure: the crate's one error enum.
-pub type PolicyError = EvalError;
-
 /// The crate's result type.
 pub type Result<T, E = EvalError> = std::result::Result<T, E>;
 
-/// `; earlier: a | b` for [`EvalError::Unavailable`]'s message, or nothing.
-fn earlier_faults(earlier: &[String]) -> String {
-    if earlier.is_empty() {
-        String::new()
-    } else {
-        format!("; earlier: {}", earlier.join(" | "))
+impl EvalError {
+    /// This error as a policy's: a [`LoopError`] stays itself, anything else is boxed as `policy`'s backend
+    /// error (its message kept whole).
+    pub fn into_policy_error(self, policy: &'static str) -> LoopError {
+        match self {
+            EvalError::Loop(e) => e,
+            other => LoopError::Backend {
+                policy,
+                source: Box::new(other),
+            },
+        }
     }
 }
 
 /// `Err(NonFinite)` naming the first non-finite value of `values`.
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
-    match values.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(EvalError::NonFinite {
-            what: what.to_string(),
-            index,
-        }),
-        None => Ok(()),
-    }
+    probeact_loop::check_finite(what, values).map_err(EvalError::from)
 }

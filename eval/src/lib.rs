@@ -26,13 +26,18 @@ pub mod benchmark;
 pub mod cli;
 pub mod episode;
 pub mod error;
-pub mod intervention;
 pub mod kinematics;
+pub mod libero;
 pub mod policy;
 pub mod report;
 
+/// The ProbeAct chain, from `probeact-loop`.
+pub use probeact_loop::intervention;
+
 pub use episode::{run_episode, EpisodeConfig, EpisodeOutcome};
-pub use error::{EvalError, PolicyError};
+pub use error::EvalError;
+pub use libero::LiberoEnv;
+pub use probeact_loop::{LoopError, PolicyError};
 pub use kinematics::UrdfKinematics;
 pub use policy::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
 pub use policy::remote::{RemoteVla, RemoteVlaConfig};

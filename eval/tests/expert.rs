@@ -7,7 +7,9 @@ use nalgebra::Vector3;
 use probeact_eval::episode::{episode_seed, run_episode, EpisodeConfig};
 use probeact_eval::policy::expert::{ExpertConfig, ExpertFault, Phase, ScriptedExpert};
 use probeact_eval::policy::ConstantPolicy;
-use probeact_eval::{EvalError, Observation, Policy};
+use probeact_eval::libero::observation;
+use probeact_eval::policy::Policy;
+use probeact_eval::PolicyError;
 use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};
 
 fn env(suite: Suite, task: usize) -> Env {
@@ -103,9 +105,9 @@ fn grasp_offset_misses() {
 fn expert_needs_privileged_state() {
     let mut e = env(Suite::Spatial, 0);
     let r = e.reset(0, 0).unwrap();
-    let obs = Observation::from_env(&e, &r.observation).unprivileged();
-    let err = ScriptedExpert::default().act(&obs, "x").unwrap_err();
-    assert!(matches!(err, EvalError::MissingInput { .. }), "{err}");
+    let obs = observation(&r.observation, e.images(), "x");
+    let err = ScriptedExpert::default().act(&obs).unwrap_err();
+    assert!(matches!(err, PolicyError::MissingInput { .. }), "{err}");
 }
 
 #[test]

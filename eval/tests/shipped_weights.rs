@@ -8,7 +8,8 @@
 use probeact_eval::cli::train_policy::sha256_file;
 use probeact_eval::policy::bc::file::WeightDtype;
 use probeact_eval::policy::bc::{BcConfig, BcPolicy};
-use probeact_eval::{Observation, Policy};
+use probeact_eval::libero::observation;
+use probeact_eval::policy::Policy;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -86,17 +87,12 @@ fn shipped_policy_loads_and_acts() {
         gripper_width: 0.08,
         objects: BTreeMap::new(),
     };
-    let obs = Observation {
-        state: &state,
-        images: Some(&images),
-        privileged: None,
-    };
-    let out = policy
-        .act(
-            &obs,
-            "pick up the black bowl between the plate and the ramekin and place it on the plate",
-        )
-        .unwrap();
+    let obs = observation(
+        &state,
+        Some(&images),
+        "pick up the black bowl between the plate and the ramekin and place it on the plate",
+    );
+    let out = policy.act(&obs).unwrap();
     assert_eq!(out.actions.len(), c.chunk, "one chunk of actions");
     for a in &out.actions {
         assert!(a.iter().all(|v| v.is_finite()), "finite action {a:?}");

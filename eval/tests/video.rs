@@ -8,7 +8,7 @@ use std::path::PathBuf;
 
 use nalgebra::Vector3;
 use probeact_eval::benchmark::{run_arm, Arm, EpisodeSpec, PerceptionSource, RunConfig};
-use probeact_eval::cli::eval_cmd::PolicyKind;
+use probeact_eval::cli::eval_cmd::{PolicyArgs, PolicyKind};
 use probeact_eval::cli::video::{animation, overlay, run, VideoArgs};
 use probeact_eval::episode::episode_seed;
 use probeact_eval::intervention::{from_config, InterventionConfig};
@@ -21,9 +21,10 @@ const INIT: usize = 15;
 
 fn args(out: PathBuf, every: usize) -> VideoArgs {
     VideoArgs {
-        policy: PolicyKind::Expert,
-        weights: PathBuf::from("unused"),
-        expert_grasp_offset: Some(vec![0.06, 0.0, 0.0]),
+        policy: PolicyArgs {
+            expert_grasp_offset: Some(vec![0.06, 0.0, 0.0]),
+            ..PolicyArgs::new(PolicyKind::Expert)
+        },
         oracle: false,
         probe: None,
         probe_layer: None,

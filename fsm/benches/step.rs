@@ -1,11 +1,8 @@
 //! One `KinematicFsm::observe` per phase, on a frame taken from a synthetic pick-and-place with 8 objects.
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
-use probeact_fsm::{Detector, KinematicFsm, Phase};
+use probeact_fsm::{synth, Detector, KinematicFsm, Phase};
 use std::hint::black_box;
-
-#[path = "../tests/synth/mod.rs"]
-mod synth;
 
 fn bench_step(c: &mut Criterion) {
     let frames = synth::pick_and_place_with_clutter(8).frames();

@@ -25,6 +25,7 @@
 //! - [`KinematicObs`], [`ObjectObs`]: what it reads; [`Phase`], [`Event`], [`DropCause`]: what it reports.
 //! - [`KinematicFsm`]: the paper's machine; [`FsmConfig`]: its thresholds with units and LIBERO defaults.
 //! - [`FsmError`]: the crate's one error type.
+//! - [`synth`]: synthetic pick-and-place trajectories (the scenes of the tests and the benchmark).
 //!
 //! ## Transitions (paper §3.3, with this crate's choices marked *)
 //! - **Pre-grasp → Grasping** when `‖e − p_obj‖ ≤ ρ_enter` for the nearest eligible object (not blacklisted,
@@ -66,10 +67,16 @@
 //!
 //! ## Tests
 //! `tests/scenarios.rs` drives the machine with synthetic trajectories from a small generator
-//! (`tests/synth`): a clean pick-and-place (GraspConfirmed then Placed, nothing else; also by the bowl's
+//! ([`synth`]): a clean pick-and-place (GraspConfirmed then Placed, nothing else; also by the bowl's
 //! 3.3 mm rim), hard and soft empty grasps, a mid-transport drop, a premature release, each clean and under
 //! the design noise; noise alone near objects triggers nothing. `tests/properties.rs`: no event while the end-effector stays farther than
 //! ρ_enter from every object, whatever the gripper does.
+//!
+//! The generator is a public module of the crate, not a file that the tests and the benchmark each include
+//! by path: integration tests and benches link only the library, so code they share lives in it. Of the
+//! ways to do that on stable Rust it is the plain one: no `synth` cargo feature (which the crate would have
+//! to turn on for its own tests through a dev-dependency on itself) and no `#[doc(hidden)]` test kit; the
+//! module is small, dependency-free beyond `nalgebra`, and documented like the rest of the API.
 //!
 //! ## Noise headroom (measured)
 //! The nine scenes of `tests/scenarios.rs` (pick-and-place with and without a target, by the rim, hard
@@ -106,6 +113,8 @@ mod machine;
 mod obs;
 mod transport;
 mod window;
+
+pub mod synth;
 
 pub use config::FsmConfig;
 pub use error::FsmError;

@@ -1,11 +1,9 @@
 //! Behaviour of `KinematicFsm` beyond the scenes: blacklist, re-arming, retargeting, bad input, reset.
 #![allow(clippy::unwrap_used)]
 
-mod synth;
-
 use nalgebra::Point3;
+use probeact_fsm::synth::*;
 use probeact_fsm::{Detector, FsmConfig, FsmError, KinematicFsm, KinematicObs, ObjectObs, Phase};
-use synth::*;
 
 fn obs<'a>(ee: Point3<f64>, q: f64, objects: &'a [ObjectObs]) -> KinematicObs<'a> {
     KinematicObs {

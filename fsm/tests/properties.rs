@@ -1,12 +1,10 @@
 //! Property tests of the state machine's invariants.
 #![allow(clippy::unwrap_used)]
 
-mod synth;
-
 use nalgebra::{Point3, Vector3};
+use probeact_fsm::synth::*;
 use probeact_fsm::{Detector, FsmConfig, KinematicFsm, KinematicObs, ObjectObs, Phase};
 use proptest::prelude::*;
-use synth::*;
 
 fn table_point() -> impl Strategy<Value = Point3<f64>> {
     (-0.4..0.4f64, -0.4..0.4f64, 0.85..0.95f64).prop_map(|(x, y, z)| Point3::new(x, y, z))

@@ -1,11 +1,9 @@
 //! The state machine on synthetic trajectories (paper §3.3): each scene, clean and under the design noise.
 #![allow(clippy::unwrap_used)]
 
-mod synth;
-
 use nalgebra::Point3;
+use probeact_fsm::synth::*;
 use probeact_fsm::{Detector, DropCause, Event, KinematicFsm, Phase};
-use synth::*;
 
 /// Seeds per noisy scene: enough that a 1 % false-alarm rate would show, fast enough for the default run.
 const SEEDS: u64 = 200;

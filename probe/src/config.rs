@@ -101,8 +101,10 @@ pub enum DeviceChoice {
     Auto,
 }
 
+#[cfg(feature = "torch")]
 impl DeviceChoice {
-    /// The `tch` device; `Cuda(i)` without CUDA is an error rather than a silent CPU run.
+    /// The `tch` device; `Cuda(i)` without CUDA is an error rather than a silent CPU run. Needs the
+    /// `torch` feature.
     pub fn device(self) -> Result<tch::Device, ProbeError> {
         match self {
             DeviceChoice::Cpu => Ok(tch::Device::Cpu),

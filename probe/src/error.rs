@@ -58,14 +58,15 @@ pub enum ProbeError {
         #[source]
         source: std::io::Error,
     },
-    /// An error raised by libtorch (through `tch`).
+    /// An error raised by libtorch (through `tch`). Only the `torch` feature raises it; the variant exists
+    /// either way so that matching on it does not depend on which crate turned the feature on.
     #[error("libtorch error in {context}: {source}")]
     Torch {
         /// What the crate was doing.
         context: String,
-        /// The underlying error.
+        /// The underlying error: a `tch::TchError` (`downcast_ref::<tch::TchError>()` recovers it).
         #[source]
-        source: tch::TchError,
+        source: Box<dyn std::error::Error + Send + Sync + 'static>,
     },
     /// The PCA was asked for more components than the data have independent directions (identical or
     /// collinear rows: every frame the same, or a few distinct instructions' language features).
@@ -130,27 +131,30 @@ impl ProbeError {
     }
 }
 
+#[cfg(feature = "torch")]
 impl From<tch::TchError> for ProbeError {
     /// Plain `?` on a libtorch call; prefer `TorchContext::ctx` where the operation needs naming.
     fn from(source: tch::TchError) -> Self {
         Self::Torch {
             context: "tensor operation".into(),
-            source,
+            source: Box::new(source),
         }
     }
 }
 
 /// Attaches a context string to a `tch` result.
+#[cfg(feature = "torch")]
 pub(crate) trait TorchContext<T> {
     /// Maps a [`tch::TchError`] into [`ProbeError::Torch`] naming `context`.
     fn ctx(self, context: &str) -> Result<T, ProbeError>;
 }
 
+#[cfg(feature = "torch")]
 impl<T> TorchContext<T> for Result<T, tch::TchError> {
     fn ctx(self, context: &str) -> Result<T, ProbeError> {
         self.map_err(|source| ProbeError::Torch {
             context: context.to_string(),
-            source,
+            source: Box::new(source),
         })
     }
 }

@@ -9,18 +9,29 @@
 //! Numbers that affect outputs live in tensors, not JSON, so a save → load round trip is bit-exact.
 //! Loading checks the format name, the version, and every tensor's dtype and shape against the header;
 //! any mismatch or corruption is an `Err` naming the file and the part.
+//!
+//! [`ProbeFileHeader`] and [`read_probe_header`] (what a file holds, without its tensors) need no libtorch;
+//! [`TrainedProbe::save`] and [`TrainedProbe::load`] need the `torch` feature.
 
+#[cfg(feature = "torch")]
 use std::collections::HashMap;
 use std::path::Path;
 
+#[cfg(feature = "torch")]
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "torch")]
 use tch::{Device, Tensor};
 
 use crate::config::ProbeConfig;
-use crate::error::{check_finite, ProbeError, TorchContext};
+use crate::error::ProbeError;
+#[cfg(feature = "torch")]
+use crate::error::{check_finite, TorchContext};
+#[cfg(feature = "torch")]
 use crate::mlp::ProbeMlp;
+#[cfg(feature = "torch")]
 use crate::model::{TargetScaling, TrainedProbe};
+#[cfg(feature = "torch")]
 use crate::pca::Pca;
 
 /// Value of [`ProbeFileHeader::format`].
@@ -47,6 +58,7 @@ pub struct ProbeFileHeader {
     pub meta: serde_json::Value,
 }
 
+#[cfg(feature = "torch")]
 fn f32_bytes(t: &Tensor, what: &str) -> Result<Vec<u8>, ProbeError> {
     let v = Vec::<f32>::try_from(
         t.f_to_device(Device::Cpu)
@@ -57,10 +69,12 @@ fn f32_bytes(t: &Tensor, what: &str) -> Result<Vec<u8>, ProbeError> {
     Ok(v.iter().flat_map(|x| x.to_le_bytes()).collect())
 }
 
+#[cfg(feature = "torch")]
 fn f64_bytes(v: &[f64]) -> Vec<u8> {
     v.iter().flat_map(|x| x.to_le_bytes()).collect()
 }
 
+#[cfg(feature = "torch")]
 impl TrainedProbe {
     /// Writes the probe to `path` (overwriting), with `meta` recorded in the header.
     pub fn save(&self, path: impl AsRef<Path>, meta: serde_json::Value) -> Result<(), ProbeError> {
@@ -275,6 +289,7 @@ impl TrainedProbe {
 
 /// Puts `path` into an error from loading it: errors that already name it pass through; a Shape or NonFinite
 /// gets the path before the tensor's name; anything else becomes a Format error of the file.
+#[cfg(feature = "torch")]
 fn in_file(path: &Path, e: ProbeError) -> ProbeError {
     let named = |what: String| format!("{}: {what}", path.display());
     match e {

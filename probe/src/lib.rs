@@ -9,37 +9,40 @@
 //! probe ([`TrainedProbe`]) implements [`Probe`], saves to and loads from one safetensors file
 //! ([`file`](mod@file)), and reads training frames from the streamable dataset format of [`dataset`].
 //!
-//! | module | what |
-//! |---|---|
-//! | [`hidden`] | `HiddenState`, `TokenLayout`, the four poolings |
-//! | [`pca`] | randomized-SVD PCA over a [`RowSource`] |
-//! | [`mlp`] | the MLP |
-//! | [`loss`] | exact per-frame assignment, `hungarian_loss` |
-//! | [`metrics`] | `r_squared`, `evaluate` |
-//! | [`train`] | `train_probe`, reports |
-//! | [`validate`] | `evaluate_probe` on held-out frames |
-//! | [`model`] | `TrainedProbe`, the `Probe` trait, `Detection`, `FixedProbe` |
-//! | [`file`](mod@file) | the probe file |
-//! | [`dataset`] | the frame dataset: writer, reader, [`FrameSource`] |
-//! | [`config`] | `ProbeConfig`, `TrainConfig`, `DeviceChoice` |
-//! | [`synthetic`] | synthetic frames with a known answer |
+//! | module | what | `torch` feature |
+//! |---|---|---|
+//! | [`hidden`] | `HiddenState`, `TokenLayout`, `ImageTokens`, the four poolings | not needed |
+//! | [`pca`] | `PcaConfig`, [`RowSource`], `SliceRows`; `Pca` (randomized-SVD PCA) | `Pca` only |
+//! | [`mlp`] | `ProbeMlp`, the MLP | needed |
+//! | [`loss`] | `optimal_assignment` (exact per-frame assignment); `hungarian_loss` | `hungarian_loss` only |
+//! | [`metrics`] | `r_squared`, `evaluate`, `ProbeMetrics` | not needed |
+//! | [`train`] | `train_probe`, reports | needed |
+//! | [`validate`] | `evaluate_probe` on held-out frames | needed |
+//! | [`model`] | the `Probe` trait, `Detection`, `FixedProbe`, `SlotPredictions`, `TargetScaling`; `TrainedProbe` | `TrainedProbe` only |
+//! | [`file`](mod@file) | the probe file: `ProbeFileHeader`, `read_probe_header`; `TrainedProbe::{save, load}` | `save`/`load` only |
+//! | [`dataset`] | the frame dataset: writer, reader, [`FrameSource`], `MemoryFrames` | not needed |
+//! | [`config`] | `ProbeConfig`, `MlpConfig`, `TrainConfig`, `DeviceChoice`; `DeviceChoice::device` | `device()` only |
+//! | [`synthetic`] | synthetic frames with a known answer; `random_probe` | `random_probe` only |
+//! | — | [`ProbeError`] (its `Torch` variant always exists; only torch code raises it) | not needed |
+//!
+//! ## The `torch` feature
+//!
+//! On by default. Without it (`default-features = false`; the workspace dependency is declared that way and
+//! members that train or load the MLP add `features = ["torch"]`) the crate links no native library and
+//! pulls in neither `tch` nor `safetensors`: a robot-side loop can take `HiddenState`, the `Probe` trait and
+//! a `FixedProbe`, read and write frame datasets, and score predictions, without libtorch.
 //!
 //! ## Linking libtorch
 //!
-//! `build.rs` embeds an rpath to `$LIBTORCH/lib` (from `.cargo/config.toml`), so this crate's tests,
-//! examples and benches run without `LD_LIBRARY_PATH`. Crates depending on this one need the same line in
-//! their own `build.rs` for their binaries (cargo applies `rustc-link-arg` only to the package that
+//! With `torch`, `build.rs` embeds an rpath to `$LIBTORCH/lib` (from `.cargo/config.toml`), so this crate's
+//! tests, examples and benches run without `LD_LIBRARY_PATH`. Crates depending on this one need the same line
+//! in their own `build.rs` for their binaries (cargo applies `rustc-link-arg` only to the package that
 //! prints it). Tests set `tch::set_num_threads(1)`.
 //!
-//! ## Measured figures (details, methods and ranges in `probe/README.md`)
-//!
-//! Paper dimensions (65,536 → PCA 1024 → MLP [2048, 1024, 512, 256] → K = 4), one frame per call:
-//! - CPU, Intel Xeon (Sapphire Rapids), 2 shared cores, 2026-12-13: `predict_features` 19–39 ms on one
-//!   thread, of which the PCA read of the 268 MB matrix is 88–95 %; the transform took 0.64–0.87 × the time
-//!   of the fastest plain read of the same bytes (memory-bandwidth bound at the measured floor).
-//! - GPU, NVIDIA H100 80GB HBM3, 2026-12-13: 229 µs device-resident (PCA 127 µs vs a 106 µs plain read of
-//!   the matrix at 2.54 TB/s), 389 µs host vector in → detections out; eager PyTorch on the same machine
-//!   292 µs. Training at paper dims: 88,000 samples/s (batch 512, CPU Hungarian included).
+//! Measured figures: BENCHMARKS.md
+
+// Without `torch`, the docs above still name (and link) the torch-only items.
+#![cfg_attr(not(feature = "torch"), allow(rustdoc::broken_intra_doc_links))]
 
 pub mod config;
 pub mod dataset;
@@ -48,11 +51,14 @@ pub mod file;
 pub mod hidden;
 pub mod loss;
 pub mod metrics;
+#[cfg(feature = "torch")]
 pub mod mlp;
 pub mod model;
 pub mod pca;
 pub mod synthetic;
+#[cfg(feature = "torch")]
 pub mod train;
+#[cfg(feature = "torch")]
 pub mod validate;
 
 pub use config::{DeviceChoice, MlpConfig, ProbeConfig, TrainConfig};
@@ -62,10 +68,19 @@ pub use dataset::{
 };
 pub use error::ProbeError;
 pub use hidden::{HiddenState, ImageTokens, Pooling, TokenLayout};
-pub use loss::{hungarian_loss, optimal_assignment, HungarianLoss};
+pub use loss::optimal_assignment;
+#[cfg(feature = "torch")]
+pub use loss::{hungarian_loss, HungarianLoss};
 pub use metrics::{evaluate, r_squared, ProbeMetrics};
+#[cfg(feature = "torch")]
 pub use mlp::ProbeMlp;
-pub use model::{Detection, FixedProbe, Probe, SlotPredictions, TargetScaling, TrainedProbe};
-pub use pca::{Pca, PcaConfig, RowSource, SliceRows};
+#[cfg(feature = "torch")]
+pub use model::TrainedProbe;
+pub use model::{Detection, FixedProbe, Probe, SlotPredictions, TargetScaling};
+#[cfg(feature = "torch")]
+pub use pca::Pca;
+pub use pca::{PcaConfig, RowSource, SliceRows};
+#[cfg(feature = "torch")]
 pub use train::{train_probe, EpochLog, TrainReport};
+#[cfg(feature = "torch")]
 pub use validate::evaluate_probe;

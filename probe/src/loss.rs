@@ -11,11 +11,17 @@
 //! minimises *is* the per-frame loss: `min_σ [·] = Σ_i C[i][σ*(i)]` for the matched `σ*`, and recomputing
 //! the loss with autograd at `σ*` gives the value of Eq. 1 and its (sub)gradient, with no gradient through
 //! the discrete choice (it is piecewise constant).
+//!
+//! [`optimal_assignment`] needs no libtorch; [`hungarian_loss`] (on tensors, with autograd) needs the
+//! `torch` feature.
 
 use pathfinding::prelude::{kuhn_munkres_min, Matrix};
+#[cfg(feature = "torch")]
 use tch::{Kind, Tensor};
 
-use crate::error::{ProbeError, TorchContext};
+use crate::error::ProbeError;
+#[cfg(feature = "torch")]
+use crate::error::TorchContext;
 
 /// Fixed-point range for the integer assignment solver: total cost of a frame maps into `0..=2^40`,
 /// far from `i64` overflow, with rounding (≤ `K / 2^41` of the largest cost) far below f32 resolution.
@@ -58,6 +64,7 @@ pub fn optimal_assignment(cost: &[f64], n: usize) -> Result<Vec<usize>, ProbeErr
 }
 
 /// The value of Eq. 1 and the matching that produced it.
+#[cfg(feature = "torch")]
 #[derive(Debug)]
 pub struct HungarianLoss {
     /// Scalar loss (mean over frames), differentiable with respect to the predictions.
@@ -67,6 +74,7 @@ pub struct HungarianLoss {
 }
 
 /// Per-slot binary cross-entropy from logits, `m·softplus(−z) + (1−m)·softplus(z)`: stable for large `|z|`.
+#[cfg(feature = "torch")]
 fn bce_with_logits(z: &Tensor, m: &Tensor) -> Result<Tensor, ProbeError> {
     let pos = z.f_neg().and_then(|t| t.f_softplus()).ctx("bce")?;
     let neg = z.f_softplus().ctx("bce")?;
@@ -85,6 +93,7 @@ fn bce_with_logits(z: &Tensor, m: &Tensor) -> Result<Tensor, ProbeError> {
 ///
 /// The assignment is solved per frame on the CPU from detached costs ([`optimal_assignment`]); the loss
 /// is then recomputed from the gathered predictions so gradients flow through the matched terms only.
+#[cfg(feature = "torch")]
 pub fn hungarian_loss(
     pred_pos: &Tensor,
     conf_logits: &Tensor,
@@ -151,6 +160,7 @@ pub fn hungarian_loss(
 }
 
 /// `[B, K, K]` costs `C[b][i][k]` (ground-truth slot `i`, predicted slot `k`) as in the module docs.
+#[cfg(feature = "torch")]
 pub(crate) fn cost_matrices(
     pred_pos: &Tensor,
     conf_logits: &Tensor,
@@ -176,6 +186,7 @@ pub(crate) fn cost_matrices(
 }
 
 /// Eq. 1 at a fixed assignment `idx` (`[B, K]` int64, predicted slot per ground-truth slot).
+#[cfg(feature = "torch")]
 pub(crate) fn matched_loss(
     pred_pos: &Tensor,
     conf_logits: &Tensor,
@@ -251,6 +262,7 @@ mod tests {
 
         /// Eq. 1 from `hungarian_loss` equals the mean over frames of the brute-force minimum over all
         /// K! permutations of the bracket, computed independently in f64.
+        #[cfg(feature = "torch")]
         #[test]
         fn loss_equals_brute_force_minimum(
             k in 1usize..6,
@@ -299,6 +311,7 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(32))]
         /// Eq. 1 does not depend on the order of the ground-truth slots (objects and padding together).
+        #[cfg(feature = "torch")]
         #[test]
         fn loss_is_invariant_to_ground_truth_order(
             vals in proptest::collection::vec(-1.0f32..1.0, 4 * 7),
@@ -320,6 +333,7 @@ mod tests {
         }
     }
 
+    #[cfg(feature = "torch")]
     #[test]
     fn gradients_flow_through_matched_predictions_only() {
         tch::set_num_threads(1);
@@ -344,11 +358,14 @@ mod tests {
     fn bad_inputs_are_errors() {
         assert!(optimal_assignment(&[1.0, f64::NAN, 0.0, 1.0], 2).is_err());
         assert!(optimal_assignment(&[1.0, 2.0], 2).is_err());
-        let p = Tensor::zeros([2, 3, 3], (Kind::Float, tch::Device::Cpu));
-        let z = Tensor::zeros([2, 2], (Kind::Float, tch::Device::Cpu));
-        assert!(matches!(
-            hungarian_loss(&p, &z, &p, &z, 1.0),
-            Err(ProbeError::Shape { .. })
-        ));
+        #[cfg(feature = "torch")]
+        {
+            let p = Tensor::zeros([2, 3, 3], (Kind::Float, tch::Device::Cpu));
+            let z = Tensor::zeros([2, 2], (Kind::Float, tch::Device::Cpu));
+            assert!(matches!(
+                hungarian_loss(&p, &z, &p, &z, 1.0),
+                Err(ProbeError::Shape { .. })
+            ));
+        }
     }
 }

@@ -5,15 +5,24 @@
 //! positions are predicted in per-axis standardised coordinates `(p − mean) / std`, mapped back to metres
 //! on output. Eq. 1 is therefore evaluated in standardised coordinates: the same loss as the paper's with
 //! the axes rescaled, which keeps the position and confidence terms comparable for any workspace size.
+//!
+//! [`Probe`], [`Detection`], [`FixedProbe`], [`TargetScaling`] and [`SlotPredictions`] need no libtorch;
+//! [`TrainedProbe`] needs the `torch` feature.
 
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "torch")]
 use tch::{Device, Kind, Tensor};
 
+#[cfg(feature = "torch")]
 use crate::config::ProbeConfig;
-use crate::error::{check_finite, ProbeError, TorchContext};
+use crate::error::ProbeError;
+#[cfg(feature = "torch")]
+use crate::error::{check_finite, TorchContext};
 use crate::hidden::HiddenState;
+#[cfg(feature = "torch")]
 use crate::mlp::{confidences, ProbeMlp};
+#[cfg(feature = "torch")]
 use crate::pca::Pca;
 
 /// One detected object: where, and how sure.
@@ -84,7 +93,8 @@ pub struct SlotPredictions {
 }
 
 /// A trained probe, ready for inference on its device. `Send` but not `Sync` (libtorch tensors): give
-/// each worker thread its own, or share one behind a `Mutex`.
+/// each worker thread its own, or share one behind a `Mutex`. Needs the `torch` feature.
+#[cfg(feature = "torch")]
 #[derive(Debug)]
 pub struct TrainedProbe {
     pub(crate) config: ProbeConfig,
@@ -97,6 +107,7 @@ pub struct TrainedProbe {
     unscale: (Tensor, Tensor),
 }
 
+#[cfg(feature = "torch")]
 impl TrainedProbe {
     /// Assembles a probe from trained parts, checking that their widths agree.
     pub fn from_parts(
@@ -271,6 +282,7 @@ impl TrainedProbe {
     }
 }
 
+#[cfg(feature = "torch")]
 impl Probe for TrainedProbe {
     fn predict(&self, h: &HiddenState) -> Result<Vec<Detection>, ProbeError> {
         self.predict_features(&self.config.pooling.pool(h)?)

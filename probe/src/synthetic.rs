@@ -6,6 +6,9 @@
 //! `x = Σ_t present_t · A_t tanh(W_t p̃_t + b_t) / √(K·H) + σ ε`, with `p̃` the position rescaled to
 //! `[-1, 1]`, `W_t` `H × 3`, `A_t` `d × H`. The ground-truth list of each frame is shuffled, so slot order
 //! carries no information and the probe has to learn a set.
+//!
+//! [`SyntheticScenes`] and [`hidden_state_for`] are plain Rust; [`random_probe`] builds a libtorch probe and
+//! needs the `torch` feature.
 
 use nalgebra::Point3;
 use rand::seq::SliceRandom;
@@ -13,14 +16,21 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "torch")]
 use tch::{Kind, Tensor};
 
+#[cfg(feature = "torch")]
 use crate::config::ProbeConfig;
 use crate::dataset::MemoryFrame;
-use crate::error::{ProbeError, TorchContext};
+use crate::error::ProbeError;
+#[cfg(feature = "torch")]
+use crate::error::TorchContext;
 use crate::hidden::{HiddenState, ImageTokens, TokenLayout};
+#[cfg(feature = "torch")]
 use crate::mlp::ProbeMlp;
+#[cfg(feature = "torch")]
 use crate::model::{TargetScaling, TrainedProbe};
+#[cfg(feature = "torch")]
 use crate::pca::Pca;
 
 /// Settings of [`SyntheticScenes`].
@@ -70,9 +80,12 @@ impl Default for SyntheticConfig {
 #[derive(Debug)]
 pub struct SyntheticScenes {
     config: SyntheticConfig,
-    w1: Tensor,
-    b1: Tensor,
-    w2: Tensor,
+    /// `W_t` of every type stacked, `[K·H, 3]` row-major: row `t·H + j` is hidden unit `j` of type `t`.
+    w1: Vec<f32>,
+    /// `b_t` of every type stacked, `[K·H]`.
+    b1: Vec<f32>,
+    /// `A_t` of every type side by side, `[d, K·H]` row-major.
+    w2: Vec<f32>,
     /// Per type: the box `(lo, hi)` its positions are drawn from.
     regions: Vec<([f64; 3], [f64; 3])>,
 }
@@ -95,15 +108,9 @@ impl SyntheticScenes {
         let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
         let kh = config.slots * config.hidden;
         // W_t for every type stacked: row t·H + j is hidden unit j of type t.
-        let w1 = Tensor::from_slice(&normals(&mut rng, kh * 3, config.gain / 3f64.sqrt()))
-            .f_view([kh as i64, 3])
-            .ctx("synthetic W")?;
-        let b1 = Tensor::from_slice(&normals(&mut rng, kh, 0.5))
-            .f_view([kh as i64])
-            .ctx("synthetic b")?;
-        let w2 = Tensor::from_slice(&normals(&mut rng, kh * config.feature_dim, 1.0))
-            .f_view([config.feature_dim as i64, kh as i64])
-            .ctx("synthetic A")?;
+        let w1 = normals(&mut rng, kh * 3, config.gain / 3f64.sqrt());
+        let b1 = normals(&mut rng, kh, 0.5);
+        let w2 = normals(&mut rng, kh * config.feature_dim, 1.0);
         let regions = (0..config.slots)
             .map(|_| match config.region_half_extent {
                 Some(e) => {
@@ -139,12 +146,18 @@ impl SyntheticScenes {
 
     /// Noise-free features of frames given as `(type, position)` lists (types `< K`, distinct per frame).
     pub fn features(&self, frames: &[Vec<(usize, Point3<f64>)>]) -> Result<Vec<f32>, ProbeError> {
-        let (k, hw) = (self.config.slots, self.config.hidden);
-        let n = frames.len() as i64;
-        // Per frame and type: the rescaled position (zeros when absent) and the presence flag.
-        let mut z = vec![0.0f32; frames.len() * k * 3];
-        let mut present = vec![0.0f32; frames.len() * k];
-        for (f, objs) in frames.iter().enumerate() {
+        let (k, hw, d) = (
+            self.config.slots,
+            self.config.hidden,
+            self.config.feature_dim,
+        );
+        let kh = k * hw;
+        let norm = (kh as f64).sqrt() as f32;
+        let mut out = Vec::with_capacity(frames.len() * d);
+        // Per frame: the hidden units `present_t · tanh(W_t p̃_t + b_t)` of every type (zeros when absent).
+        let mut h = vec![0.0f32; kh];
+        for objs in frames {
+            h.fill(0.0);
             for &(t, p) in objs {
                 if t >= k {
                     return Err(ProbeError::shape(
@@ -153,39 +166,27 @@ impl SyntheticScenes {
                         t,
                     ));
                 }
-                present[f * k + t] = 1.0;
-                for a in 0..3 {
+                let z: [f32; 3] = std::array::from_fn(|a| {
                     let (lo, hi) = (self.config.lo[a], self.config.hi[a]);
-                    z[(f * k + t) * 3 + a] = (2.0 * (p[a] - lo) / (hi - lo) - 1.0) as f32;
+                    (2.0 * (p[a] - lo) / (hi - lo) - 1.0) as f32
+                });
+                let units = t * hw..(t + 1) * hw;
+                let weights = self.w1[units.start * 3..units.end * 3].chunks_exact(3);
+                for ((unit, w), b) in h[units.clone()]
+                    .iter_mut()
+                    .zip(weights)
+                    .zip(&self.b1[units])
+                {
+                    *unit = (z[0] * w[0] + z[1] * w[1] + z[2] * w[2] + b).tanh();
                 }
             }
+            out.extend(
+                self.w2
+                    .chunks_exact(kh)
+                    .map(|row| row.iter().zip(&h).map(|(a, x)| a * x).sum::<f32>() / norm),
+            );
         }
-        let _guard = tch::no_grad_guard();
-        let (ki, hi) = (k as i64, hw as i64);
-        let zt = Tensor::from_slice(&z)
-            .f_view([n, ki, 1, 3])
-            .ctx("synthetic z")?;
-        let w = self.w1.f_view([1, ki, hi, 3]).ctx("synthetic")?;
-        let pre = zt
-            .f_mul(&w)
-            .and_then(|t| t.f_sum_dim_intlist(-1, false, Kind::Float))
-            .ctx("synthetic")?; // [n, K, H]
-        let mask = Tensor::from_slice(&present)
-            .f_view([n, ki, 1])
-            .ctx("synthetic mask")?;
-        let h = pre
-            .f_add(&self.b1.f_view([1, ki, hi])?)
-            .and_then(|t| t.f_tanh()?.f_mul(&mask)?.f_reshape([n, ki * hi]))
-            .ctx("synthetic h")?;
-        let x = h
-            .f_matmul(&self.w2.f_tr().ctx("synthetic")?)
-            .and_then(|x| {
-                x.f_div_scalar(((k * hw) as f64).sqrt())?
-                    .f_to_kind(Kind::Float)?
-                    .f_flatten(0, -1)
-            })
-            .ctx("synthetic x")?;
-        Vec::<f32>::try_from(x).ctx("synthetic x")
+        Ok(out)
     }
 
     /// `frames` noisy frames from `seed`, `frames_per_episode` consecutive frames per episode id.
@@ -276,7 +277,8 @@ pub fn hidden_state_for(
 }
 
 /// An untrained probe of the given shape with random PCA axes and freshly initialised MLP weights, for
-/// benchmarks (its outputs mean nothing). Deterministic for a given `seed`.
+/// benchmarks (its outputs mean nothing). Deterministic for a given `seed`. Needs the `torch` feature.
+#[cfg(feature = "torch")]
 pub fn random_probe(
     config: &ProbeConfig,
     feature_dim: usize,

@@ -17,7 +17,8 @@ pub mod record;
 pub mod trace;
 pub mod truth;
 
-pub use episode::{run_arm, run_arm_observed, EpisodeSpec, RunConfig, StepView};
+pub use episode::{run_arm, run_arm_observed, EpisodeSpec, RunConfig, StepObserver};
+pub use probeact_loop::StepView;
 pub use jsonl::Results;
 pub use pool::run_pool;
 pub use record::{Arm, EpisodeRecord, PerceptionSource};

@@ -24,16 +24,7 @@ impl Arm {
     }
 }
 
-/// Where the chain's object positions came from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum PerceptionSource {
-    /// The probe on the policy's hidden state (the method).
-    Probe,
-    /// The simulator's true positions of the objects of interest (an oracle, to isolate the rest of the
-    /// chain; never the headline number).
-    Oracle,
-}
+pub use probeact_loop::PerceptionSource;
 
 /// The state at the first gripper close (Table 3).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

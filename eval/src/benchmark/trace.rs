@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use super::episode::StepView;
+use probeact_loop::StepView;
 use super::record::Arm;
 use crate::error::EvalError;
 use crate::intervention::StepRecord;
@@ -26,7 +26,7 @@ pub struct TraceLine<'a> {
     /// The action sent.
     pub sent: &'a [f64],
     /// True positions of the objects of interest (pick objects, then place targets), metres.
-    pub truth: &'a [[f64; 3]],
+    pub truth: Vec<[f64; 3]>,
     /// The chain's record.
     pub record: &'a StepRecord,
 }
@@ -41,14 +41,17 @@ pub struct Trace {
 impl Trace {
     /// Adds a step.
     pub fn push(&mut self, v: &StepView<'_>) {
+        let Some(record) = v.record else {
+            return;
+        };
         let line = TraceLine {
             step: v.step,
-            ee: v.before.eef_pos,
-            q: v.before.gripper_width,
+            ee: v.ee.into(),
+            q: v.gripper_width,
             proposed: v.proposed,
             sent: v.sent,
-            truth: v.truth,
-            record: v.record,
+            truth: v.truth.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            record,
         };
         match serde_json::to_string(&line) {
             Ok(s) => self.lines.push(s),

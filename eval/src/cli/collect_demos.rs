@@ -11,7 +11,7 @@ use crate::error::EvalError;
 use crate::policy::bc::dataset::{DemoEpisode, DemoWriter, Frame};
 use crate::policy::bc::demo_init::{demo_state, DemoInitConfig, DEMO_TEMPLATES, EVAL_INITS};
 use crate::policy::expert::{ExpertConfig, ScriptedExpert};
-use crate::policy::{Observation, Policy, PolicyOutput};
+use crate::policy::{cameras, Observation, Policy, PolicyError, PolicyOutput, Privileged};
 use clap::Args;
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, InitStates, Preset, Suite};
 use rand::SeedableRng;
@@ -72,23 +72,34 @@ struct Recorder {
 }
 
 impl Policy for Recorder {
-    fn act(&mut self, obs: &Observation<'_>, instruction: &str) -> Result<PolicyOutput, EvalError> {
-        let images = obs.images.ok_or(EvalError::MissingInput {
-            policy: "collect-demos",
-            what: "camera images",
+    fn act(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        self.inner.act(obs)
+    }
+
+    fn act_privileged(
+        &mut self,
+        obs: &Observation<'_>,
+        world: &dyn Privileged,
+    ) -> Result<PolicyOutput, PolicyError> {
+        let agentview = obs.require_image("collect-demos", cameras::AGENTVIEW)?;
+        let eye_in_hand = obs.require_image("collect-demos", cameras::EYE_IN_HAND)?;
+        let proprio = <[f64; 8]>::try_from(obs.proprio).map_err(|_| PolicyError::Shape {
+            what: "proprio".into(),
+            expected: "8 values".into(),
+            got: obs.proprio.len(),
         })?;
-        let mut out = self.inner.act(obs, instruction)?;
+        let mut out = self.inner.act_privileged(obs, world)?;
         out.actions.truncate(1);
-        let a = out.actions.first().ok_or(EvalError::Shape {
+        let a = out.actions.first().ok_or(PolicyError::Shape {
             what: "expert output".into(),
             expected: "one action".into(),
-            got: "0".into(),
+            got: 0,
         })?;
-        let mut pixels = Vec::with_capacity(images.agentview.data.len() * 2);
-        pixels.extend_from_slice(&images.agentview.data);
-        pixels.extend_from_slice(&images.eye_in_hand.data);
+        let mut pixels = Vec::with_capacity(agentview.rgb.len() * 2);
+        pixels.extend_from_slice(agentview.rgb);
+        pixels.extend_from_slice(eye_in_hand.rgb);
         self.frames.push(Frame {
-            proprio: obs.state.proprio.map(|v| v as f32),
+            proprio: proprio.map(|v| v as f32),
             action: a.map(|v| v as f32),
             images: pixels,
         });

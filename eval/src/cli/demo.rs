@@ -9,7 +9,7 @@ use probeact_sim_libero::perturb::manifest::ManifestInputs;
 use probeact_sim_libero::perturb::{Category, Manifest, ManifestConfig};
 use probeact_sim_libero::{DataPaths, Suite};
 
-use super::eval_cmd::{self, EvalArgs, PolicyKind};
+use super::eval_cmd::{self, EvalArgs, PolicyArgs, PolicyKind};
 use super::report::{self, ReportArgs};
 use crate::error::EvalError;
 
@@ -36,9 +36,6 @@ pub struct DemoArgs {
     /// Output directory (results.jsonl, report.md, CSVs, plot); an existing run there is resumed.
     #[arg(long, default_value = "demo-out")]
     pub out: PathBuf,
-    /// Policy weights.
-    #[arg(long, default_value = SHIPPED_WEIGHTS)]
-    pub weights: PathBuf,
     /// Probe file (hidden-state layer in `--probe-layer`).
     #[arg(long, default_value = SHIPPED_PROBE)]
     pub probe: PathBuf,
@@ -48,11 +45,12 @@ pub struct DemoArgs {
     /// Use the simulator oracle instead of the probe.
     #[arg(long)]
     pub oracle: bool,
-    /// The policy: `bc` (the shipped weights) or `expert` (the scripted expert with every grasp point shifted
-    /// by `--grasp-offset`, a deliberate phantom grasp; no hidden states, so the oracle perceives).
-    #[arg(long, value_enum, default_value = "bc")]
-    pub policy: PolicyKind,
-    /// Expert only: the grasp-point shift, metres (`dx,dy,dz`).
+    /// The policy: `bc` (the shipped weights unless `--weights`), `expert` (the scripted expert with every
+    /// grasp point shifted by `--grasp-offset`, a deliberate phantom grasp; no hidden states, so the oracle
+    /// perceives) or `remote` (an OpenVLA-OFT deploy server at `--url`).
+    #[command(flatten)]
+    pub policy: PolicyArgs,
+    /// Expert only: the grasp-point shift, metres (`dx,dy,dz`), unless `--expert-grasp-offset` says otherwise.
     #[arg(
         long,
         value_delimiter = ',',
@@ -116,9 +114,10 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         ),
     }
     };
-    let expert = args.policy == PolicyKind::Expert;
-    if !expert && !args.weights.exists() {
-        return Err(missing(&args.weights, "weights"));
+    let expert = args.policy.policy == PolicyKind::Expert;
+    let weights = args.policy.weights_or(Some(Path::new(SHIPPED_WEIGHTS)))?;
+    if args.policy.policy == PolicyKind::Bc && !weights.exists() {
+        return Err(missing(&weights, "weights"));
     }
     let oracle = args.oracle || expert || !args.probe.exists();
     if oracle && !args.oracle && !expert {
@@ -138,6 +137,12 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         "demo ({}): {} libero_spatial episodes × {{baseline, probeact}} on {} workers -> {}",
         if expert {
             "scripted expert with a phantom-grasp fault, oracle perception"
+        } else if args.policy.policy == PolicyKind::Remote {
+            if oracle {
+                "remote policy, oracle perception"
+            } else {
+                "remote policy, probe on its hidden states"
+            }
         } else if oracle {
             "BcPolicy, oracle perception"
         } else {
@@ -150,8 +155,16 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     let results = args.out.join("results.jsonl");
     eval_cmd::run(&EvalArgs {
         manifest: manifest_path,
-        policy: args.policy,
-        weights: (!expert).then(|| args.weights.clone()),
+        policy: PolicyArgs {
+            weights: (args.policy.policy == PolicyKind::Bc).then_some(weights),
+            expert_grasp_offset: expert.then(|| {
+                args.policy
+                    .expert_grasp_offset
+                    .clone()
+                    .unwrap_or_else(|| args.grasp_offset.clone())
+            }),
+            ..args.policy.clone()
+        },
         probe: (!oracle).then(|| args.probe.clone()),
         oracle,
         probe_layer: args.probe_layer,
@@ -164,7 +177,6 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         limit: None,
         max_steps: args.max_steps.or(expert.then_some(450)),
         actions_per_query: 1,
-        expert_grasp_offset: expert.then(|| args.grasp_offset.clone()),
         fast_render: false,
         trace: Some(args.out.join("traces")),
         quiet: false,

@@ -8,7 +8,6 @@ use std::str::FromStr;
 
 use super::progress;
 use clap::Args;
-use nalgebra::Vector3;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
@@ -19,18 +18,9 @@ use crate::benchmark::{
 };
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
-use crate::policy::bc::BcPolicy;
 use crate::policy::Policy;
-use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
 
-/// Which policy to wrap.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum PolicyKind {
-    /// The built-in behaviour-cloned VLA (`--weights`).
-    Bc,
-    /// The scripted expert (privileged; no hidden states, so `--oracle` is required).
-    Expert,
-}
+pub use crate::policy::build::{PolicyArgs, PolicyKind};
 
 /// `i/N`: shard i of N (0-based).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -109,12 +99,9 @@ pub struct EvalArgs {
     /// The benchmark manifest (JSON, from `probeact manifest`).
     #[arg(long)]
     pub manifest: PathBuf,
-    /// The policy.
-    #[arg(long, value_enum, default_value = "bc")]
-    pub policy: PolicyKind,
-    /// BcPolicy weights.
-    #[arg(long)]
-    pub weights: Option<PathBuf>,
+    /// The policy and its options.
+    #[command(flatten)]
+    pub policy: PolicyArgs,
     /// Probe file (from `train-probe`); it records the layer it was trained on, which the chain then reads.
     #[arg(long)]
     pub probe: Option<PathBuf>,
@@ -151,9 +138,6 @@ pub struct EvalArgs {
     /// Actions executed per policy query (default 1; 0 = the whole chunk).
     #[arg(long, default_value_t = 1)]
     pub actions_per_query: usize,
-    /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
-    pub expert_grasp_offset: Option<Vec<f64>>,
     /// Render without multisampling.
     #[arg(long)]
     pub fast_render: bool,
@@ -242,9 +226,9 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         Some(p) => InterventionConfig::load(p)?,
         None => InterventionConfig::default(),
     };
-    let perception = match (args.oracle, &args.probe, args.policy) {
+    let perception = match (args.oracle, &args.probe, args.policy.policy) {
         (true, _, _) => PerceptionSource::Oracle,
-        (false, Some(_), PolicyKind::Bc) => PerceptionSource::Probe,
+        (false, Some(_), PolicyKind::Bc | PolicyKind::Remote) => PerceptionSource::Probe,
         (false, None, _) => {
             return Err(EvalError::Config {
                 field: "--probe".into(),
@@ -258,11 +242,8 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
             })
         }
     };
-    if args.policy == PolicyKind::Bc && args.weights.is_none() {
-        return Err(EvalError::Config {
-            field: "--weights".into(),
-            reason: "--policy bc needs a weight file".into(),
-        });
+    if args.policy.policy == PolicyKind::Bc {
+        args.policy.weights_or(None)?;
     }
     let probe_layer = match (&args.probe, perception) {
         (Some(p), PerceptionSource::Probe) => resolve_probe_layer(p, args.probe_layer)?,
@@ -360,41 +341,16 @@ impl Worker {
         config: &InterventionConfig,
         subtasks: usize,
     ) -> Result<Self, EvalError> {
-        let (policy, image_size): (Box<dyn Policy>, _) = match args.policy {
-            PolicyKind::Bc => {
-                let path = args.weights.as_ref().ok_or(EvalError::Config {
-                    field: "--weights".into(),
-                    reason: "missing".into(),
-                })?;
-                let (mut p, _) = BcPolicy::load(path, tch::Device::Cpu)?;
-                let size = p.config().image_size as u32;
-                if args.oracle {
-                    p.set_hidden_layers(Vec::new())?;
-                }
-                (Box::new(p), Some(size))
-            }
-            PolicyKind::Expert => {
-                let mut c = ExpertConfig::default();
-                if let Some(v) = &args.expert_grasp_offset {
-                    let [x, y, z] = v.as_slice() else {
-                        return Err(EvalError::Config {
-                            field: "--expert-grasp-offset".into(),
-                            reason: format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
-                        });
-                    };
-                    c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
-                }
-                (Box::new(ScriptedExpert::new(c)), None)
-            }
-        };
+        let hidden = args.oracle.then(Vec::new);
+        let built = args.policy.build(None, hidden)?;
         let probe: Box<dyn Probe> = match (&args.probe, args.oracle) {
             (Some(p), false) => Box::new(TrainedProbe::load(p, tch::Device::Cpu)?),
             _ => Box::new(FixedProbe::default()),
         };
         Ok(Self {
-            policy,
+            policy: built.policy,
             chain: from_config(probe, config, subtasks)?,
-            image_size,
+            image_size: built.image_size,
         })
     }
 
@@ -450,7 +406,7 @@ impl Worker {
                     run,
                     &mut |_, v| {
                         if trace.is_some() {
-                            lines.push(&v);
+                            lines.push(v);
                         }
                     },
                 );

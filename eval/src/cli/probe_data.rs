@@ -281,7 +281,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
             policy.set_hidden_layers(layers.clone())?;
             Ok(Worker {
                 env: None,
-                policy,
+                policy: Box::new(policy),
                 writer: DatasetWriter::create(path, dataset_header.clone())?,
                 shard: path
                     .file_name()

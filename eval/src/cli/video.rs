@@ -57,9 +57,9 @@ use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Orientation, 
 use self::animation::GifWriter;
 use self::film::Film;
 use self::overlay::Marks;
-use self::setup::{cfg, policy, target};
+use self::setup::{cfg, target};
 use super::demo::{SHIPPED_PROBE, SHIPPED_WEIGHTS};
-use super::eval_cmd::{arms, resolve_probe_layer, PolicyKind};
+use super::eval_cmd::{arms, resolve_probe_layer, PolicyArgs, PolicyKind};
 use crate::benchmark::{run_arm_observed, EpisodeRecord, PerceptionSource, RunConfig};
 use crate::episode::episode_seed;
 use crate::error::EvalError;
@@ -77,16 +77,10 @@ const HOLD_CS: u16 = 200;
 /// Options of `video`.
 #[derive(Debug, Clone, Args)]
 pub struct VideoArgs {
-    /// The policy: `bc` (`--weights`) or `expert` (the scripted expert; no hidden states, so the oracle
-    /// perceives).
-    #[arg(long, value_enum, default_value = "bc")]
-    pub policy: PolicyKind,
-    /// BcPolicy weights.
-    #[arg(long, default_value = SHIPPED_WEIGHTS)]
-    pub weights: PathBuf,
-    /// Expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
-    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
-    pub expert_grasp_offset: Option<Vec<f64>>,
+    /// The policy (`bc`: the shipped weights unless `--weights`; `expert`: no hidden states, so the oracle
+    /// perceives; `remote`: a deploy server at `--url`).
+    #[command(flatten)]
+    pub policy: PolicyArgs,
     /// Feed the chain the simulator's true object positions instead of the probe.
     #[arg(long)]
     pub oracle: bool,
@@ -181,7 +175,7 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         [a] => *a,
         _ => return Err(cfg("--arm", "one arm: baseline or probeact")),
     };
-    let expert = args.policy == PolicyKind::Expert;
+    let expert = args.policy.policy == PolicyKind::Expert;
     let probe_path = args
         .probe
         .clone()
@@ -204,7 +198,10 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         None => InterventionConfig::default(),
     };
     let mut target = target(args)?;
-    let (mut pol, policy_size) = policy(args, oracle)?;
+    let built = args
+        .policy
+        .build(Some(Path::new(SHIPPED_WEIGHTS)), oracle.then(Vec::new))?;
+    let (mut pol, policy_size) = (built.policy, built.image_size);
     let probe: Box<dyn Probe> = if oracle {
         Box::new(FixedProbe::default())
     } else {

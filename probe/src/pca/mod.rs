@@ -14,14 +14,23 @@
 //! The final pass accumulates `BᵀB` for `B = MQ` and takes its eigendecomposition in f64, which gives the
 //! singular values and right singular vectors `V = Q W`. Total passes: `n_iter + 2`. Signs are fixed so the
 //! largest-magnitude loading of each component is positive (sklearn's `svd_flip` on `V`).
+//!
+//! [`RowSource`], [`SliceRows`] and [`PcaConfig`] are always available; [`Pca`] itself (fitting and
+//! transforms, on libtorch) needs the `torch` feature.
 
+#[cfg(feature = "torch")]
 use rand::SeedableRng;
+#[cfg(feature = "torch")]
 use rand_chacha::ChaCha8Rng;
+#[cfg(feature = "torch")]
 use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
+#[cfg(feature = "torch")]
 use tch::{Device, Kind, Tensor};
 
-use crate::error::{check_finite, ProbeError, TorchContext};
+use crate::error::ProbeError;
+#[cfg(feature = "torch")]
+use crate::error::{check_finite, TorchContext};
 
 /// Data that can be read, in full, more than once, as blocks of rows.
 pub trait RowSource {
@@ -100,6 +109,7 @@ impl Default for PcaConfig {
 }
 
 /// A fitted PCA: `transform(x) = (x − mean) · componentsᵀ`.
+#[cfg(feature = "torch")]
 #[derive(Debug)]
 pub struct Pca {
     mean: Tensor,
@@ -108,6 +118,7 @@ pub struct Pca {
     explained_variance: Vec<f64>,
 }
 
+#[cfg(feature = "torch")]
 impl Pca {
     /// Fits `config.n_components` principal components of the rows of `source`, computing on `device`.
     ///
@@ -300,6 +311,7 @@ impl Pca {
 }
 
 /// One pass: column means in f64 and the row count; rejects non-finite values and ragged blocks.
+#[cfg(feature = "torch")]
 fn column_mean(source: &mut dyn RowSource) -> Result<(Vec<f32>, usize), ProbeError> {
     let d = source.dim();
     if d == 0 {
@@ -332,6 +344,7 @@ fn column_mean(source: &mut dyn RowSource) -> Result<(Vec<f32>, usize), ProbeErr
     Ok((acc.iter().map(|a| (a / n as f64) as f32).collect(), n))
 }
 
+#[cfg(feature = "torch")]
 fn centred_block(block: &[f32], d: usize, mean: &Tensor) -> Result<Tensor, ProbeError> {
     if !block.len().is_multiple_of(d) {
         return Err(ProbeError::shape(
@@ -349,6 +362,7 @@ fn centred_block(block: &[f32], d: usize, mean: &Tensor) -> Result<Tensor, Probe
 /// `qr(Z R⁻¹)` with `RᵀR = G` (Cholesky, f64): sklearn's QR normalisation of `MQ` applied implicitly.
 /// A rank-deficient `G` (fewer informative directions than `l`) gets a relative jitter; if even that fails,
 /// `qr(Z)` spans the same space.
+#[cfg(feature = "torch")]
 fn normalise(z: &Tensor, g: &Tensor) -> Result<Tensor, ProbeError> {
     let l = g.size()[0];
     let trace = g.f_trace().ctx("pca G")?.double_value(&[]);
@@ -389,6 +403,7 @@ fn normalise(z: &Tensor, g: &Tensor) -> Result<Tensor, ProbeError> {
 }
 
 /// Makes the largest-magnitude entry of each row of `[k, d]` positive.
+#[cfg(feature = "torch")]
 fn flip_signs(components: &Tensor) -> Result<Tensor, ProbeError> {
     let idx = components
         .f_abs()
@@ -405,6 +420,7 @@ fn flip_signs(components: &Tensor) -> Result<Tensor, ProbeError> {
     components.f_mul(&signs).ctx("svd_flip")
 }
 
+#[cfg(feature = "torch")]
 mod rank;
-#[cfg(test)]
+#[cfg(all(test, feature = "torch"))]
 mod tests;

@@ -73,22 +73,27 @@ impl Film {
     }
 
     /// The observer of `run_arm_observed`: every step updates the strip's state, every k-th is filmed.
-    pub(super) fn observe(&mut self, env: &mut Env, v: StepView<'_>) {
-        if let Some(e) = &v.record.event {
+    pub(super) fn observe(&mut self, env: &mut Env, v: &StepView<'_>) {
+        let Some(record) = v.record else {
+            return;
+        };
+        if let Some(e) = &record.event {
             self.last_event = Some((v.step, overlay::variant_name(e)));
         }
+        let truth: Vec<[f64; 3]> = v.truth.iter().map(|p| [p.x, p.y, p.z]).collect();
+        let ee: [f64; 3] = v.ee.into();
         self.last = Some(LastStep {
-            record: v.record.clone(),
-            truth: v.truth.to_vec(),
-            ee: v.before.eef_pos,
+            record: record.clone(),
+            truth: truth.clone(),
+            ee,
         });
         if self.error.is_some() || !v.step.is_multiple_of(self.every) {
             return;
         }
         let marks = Marks {
-            record: v.record,
-            truth: v.truth,
-            ee: Some(v.before.eef_pos),
+            record,
+            truth: &truth,
+            ee: Some(ee),
         };
         let delay = STEP_CS.saturating_mul(u16::try_from(self.every).unwrap_or(u16::MAX));
         if let Err(e) = self.frame(env, v.step, &marks, None, delay) {

@@ -244,10 +244,11 @@ pub fn draw_marks(img: &mut RgbImage, cam: &Pinhole, marks: &Marks<'_>) {
             disc(&mut scene, u, v, 1.0 * sf, DETECTION);
         }
     }
-    for (id, p, seen) in &marks.record.tracks {
-        let Some([u, v]) = proj(p) else { continue };
-        let c = if *seen { TRACK_SEEN } else { TRACK_COASTING };
-        if marks.record.target == Some(*id) {
+    for t in &marks.record.tracks {
+        let (id, seen) = (t.id, t.seen);
+        let Some([u, v]) = proj(&t.position) else { continue };
+        let c = if seen { TRACK_SEEN } else { TRACK_COASTING };
+        if marks.record.target == Some(id) {
             ring(&mut scene, u, v, 6.0 * sf, sf, TARGET);
         }
         ring(&mut scene, u, v, 3.5 * sf, sf, c);

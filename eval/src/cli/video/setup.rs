@@ -1,16 +1,12 @@
 //! What `video` runs: the episode (flags, perturbation JSON or a manifest entry) and the policy.
 
-use nalgebra::Vector3;
 use probeact_sim_libero::perturb::{Manifest, Perturbation};
 use probeact_sim_libero::Suite;
 
 use super::VideoArgs;
 use crate::benchmark::EpisodeSpec;
-use crate::cli::eval_cmd::{category_name, PolicyKind};
+use crate::cli::eval_cmd::category_name;
 use crate::error::EvalError;
-use crate::policy::bc::BcPolicy;
-use crate::policy::Policy;
-use crate::{ExpertConfig, ExpertFault, ScriptedExpert};
 
 /// The episode to show.
 #[derive(Debug)]
@@ -91,44 +87,5 @@ pub(super) fn target(args: &VideoArgs) -> Result<Target, EvalError> {
             split: "video".into(),
         },
         perturbation,
-    })
-}
-
-/// The policy and, for BcPolicy, the image size its cameras render at.
-pub(super) fn policy(
-    args: &VideoArgs,
-    oracle: bool,
-) -> Result<(Box<dyn Policy>, Option<u32>), EvalError> {
-    Ok(match args.policy {
-        PolicyKind::Bc => {
-            if !args.weights.exists() {
-                return Err(cfg(
-                    "--weights",
-                    format!("{} does not exist (a clean checkout ships eval/weights/bc_spatial.safetensors)", args.weights.display()),
-                ));
-            }
-            let (mut p, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
-            let size = p.config().image_size as u32;
-            if oracle {
-                p.set_hidden_layers(Vec::new())?;
-            }
-            (Box::new(p), Some(size))
-        }
-        PolicyKind::Expert => {
-            let mut c = ExpertConfig::default();
-            if let Some(v) = &args.expert_grasp_offset {
-                let [x, y, z] = v.as_slice() else {
-                    return Err(cfg(
-                        "--expert-grasp-offset",
-                        format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
-                    ));
-                };
-                if !v.iter().all(|c| c.is_finite()) {
-                    return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
-                }
-                c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
-            }
-            (Box::new(ScriptedExpert::new(c)), None)
-        }
     })
 }

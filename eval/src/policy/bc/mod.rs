@@ -91,8 +91,9 @@ pub use norm::Normalizer;
 pub use tokenizer::Tokenizer;
 pub use train::train_bc;
 
-use crate::error::{check_finite, EvalError, PolicyError};
-use crate::policy::{Action, Observation, Policy, PolicyOutput};
+use crate::error::{check_finite, EvalError};
+use crate::policy::PolicyError;
+use crate::policy::{cameras, Action, Observation, Policy, PolicyOutput};
 use config::{CAMERAS, PROPRIO_DIM};
 use net::NetInput;
 use probeact_probe::{HiddenState, ImageTokens, TokenLayout};
@@ -198,27 +199,31 @@ impl BcPolicy {
 
     /// The network inputs for one observation.
     fn input(&self, obs: &Observation<'_>, instruction: &str) -> Result<NetInput, EvalError> {
-        let images = obs.images.ok_or(EvalError::MissingInput {
-            policy: "BcPolicy",
-            what: "camera images (Env::enable_cameras)",
-        })?;
         let s = self.config().image_size;
         let mut pixels = Vec::with_capacity(CAMERAS * s * s * 3);
-        for (name, img) in [
-            ("agentview", &images.agentview),
-            ("eye_in_hand", &images.eye_in_hand),
-        ] {
-            if img.width != s || img.height != s || img.data.len() != s * s * 3 {
-                return Err(EvalError::Shape {
-                    what: format!("{name} image"),
-                    expected: format!("{s}×{s}×3 (render at the policy's image_size)"),
-                    got: format!("{}×{}, {} bytes", img.width, img.height, img.data.len()),
-                });
+        for name in [cameras::AGENTVIEW, cameras::EYE_IN_HAND] {
+            let img = obs.require_image("BcPolicy", name)?;
+            for (side, got) in [("width", img.width), ("height", img.height)] {
+                if got != s {
+                    return Err(PolicyError::Shape {
+                        what: format!("{name} image {side}"),
+                        expected: format!("{s} pixels (render at the policy's image_size)"),
+                        got,
+                    }
+                    .into());
+                }
             }
-            pixels.extend_from_slice(&img.data);
+            pixels.extend_from_slice(img.rgb);
         }
-        check_finite("proprio", &obs.state.proprio)?;
-        let p: [f32; PROPRIO_DIM] = obs.state.proprio.map(|v| v as f32);
+        check_finite("proprio", obs.proprio)?;
+        let p: [f32; PROPRIO_DIM] =
+            <[f64; PROPRIO_DIM]>::try_from(obs.proprio)
+                .map_err(|_| EvalError::Shape {
+                    what: "proprio".into(),
+                    expected: format!("{PROPRIO_DIM} values"),
+                    got: obs.proprio.len().to_string(),
+                })?
+                .map(|v| v as f32);
         let device = self.net.device();
         let ctx = "policy input";
         Ok(NetInput {
@@ -265,11 +270,16 @@ impl BcPolicy {
 }
 
 impl Policy for BcPolicy {
-    fn act(
-        &mut self,
-        obs: &Observation<'_>,
-        instruction: &str,
-    ) -> Result<PolicyOutput, PolicyError> {
+    fn act(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        self.forward(obs)
+            .map_err(|e| e.into_policy_error("BcPolicy"))
+    }
+}
+
+impl BcPolicy {
+    /// One forward pass: the chunk and the chosen layers' hidden states.
+    fn forward(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, EvalError> {
+        let instruction = obs.instruction;
         let input = self.input(obs, instruction)?;
         let _guard = tch::no_grad_guard();
         let out = self.net.forward(&input, !self.hidden_layers.is_empty())?;

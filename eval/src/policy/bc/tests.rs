@@ -6,6 +6,7 @@
 use super::file::{WeightDtype, BC_FORMAT};
 use super::*;
 use probeact_probe::Pooling;
+use crate::libero::observation;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;
 
@@ -72,12 +73,8 @@ pub(crate) fn images(size: usize, k: u8) -> Images {
 
 fn act(p: &mut BcPolicy, imgs: &Images, instruction: &str) -> PolicyOutput {
     let s = state();
-    let obs = Observation {
-        state: &s,
-        images: Some(imgs),
-        privileged: None,
-    };
-    p.act(&obs, instruction).unwrap()
+    let obs = observation(&s, Some(imgs), "");
+    p.act(&Observation { instruction: instruction, ..obs.clone() }).unwrap()
 }
 
 #[test]
@@ -136,11 +133,7 @@ fn hidden_states_match_the_forward_pass_tokens() {
     let h = &out.hidden[0];
     let last = Pooling::LastToken.pool(h).unwrap();
     let s = state();
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
+    let obs = observation(&s, Some(&imgs), "");
     let input = p.input(&obs, "open the drawer").unwrap();
     let full = p.net().forward(&input, true).unwrap();
     let want = Vec::<f32>::try_from(full.hidden[2].get(0).get(-1)).unwrap();
@@ -151,31 +144,19 @@ fn hidden_states_match_the_forward_pass_tokens() {
 fn missing_or_wrong_images_are_errors() {
     let mut p = tiny_policy(0);
     let s = state();
-    let obs = Observation {
-        state: &s,
-        images: None,
-        privileged: None,
-    };
+    let obs = observation(&s, None, "");
     assert!(matches!(
-        p.act(&obs, "x"),
-        Err(EvalError::MissingInput { .. })
+        p.act(&Observation { instruction: "x", ..obs.clone() }),
+        Err(PolicyError::MissingInput { .. })
     ));
     let big = images(64, 0);
-    let obs = Observation {
-        state: &s,
-        images: Some(&big),
-        privileged: None,
-    };
-    assert!(matches!(p.act(&obs, "x"), Err(EvalError::Shape { .. })));
+    let obs = observation(&s, Some(&big), "");
+    assert!(matches!(p.act(&Observation { instruction: "x", ..obs.clone() }), Err(PolicyError::Shape { .. })));
     let mut bad = state();
     bad.proprio[3] = f64::NAN;
     let imgs = images(32, 0);
-    let obs = Observation {
-        state: &bad,
-        images: Some(&imgs),
-        privileged: None,
-    };
-    assert!(matches!(p.act(&obs, "x"), Err(EvalError::NonFinite { .. })));
+    let obs = observation(&bad, Some(&imgs), "");
+    assert!(matches!(p.act(&Observation { instruction: "x", ..obs.clone() }), Err(PolicyError::NonFinite { .. })));
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -222,14 +203,10 @@ fn f16_files_are_smaller_stable_and_close() {
     assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
     let s = state();
     let imgs = images(32, 1);
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
+    let obs = observation(&s, Some(&imgs), "");
     let (x, y) = (
-        p.act(&obs, "open the drawer").unwrap(),
-        q.act(&obs, "open the drawer").unwrap(),
+        p.act(&Observation { instruction: "open the drawer", ..obs.clone() }).unwrap(),
+        q.act(&Observation { instruction: "open the drawer", ..obs.clone() }).unwrap(),
     );
     let last = |o: &PolicyOutput| Pooling::LastToken.pool(o.hidden.last().unwrap()).unwrap();
     let (lx, ly) = (last(&x), last(&y));

@@ -48,8 +48,9 @@ mod world;
 
 pub use config::{ExpertConfig, ExpertFault, Phase};
 
-use crate::error::{EvalError, PolicyError};
-use crate::policy::{Action, Observation, Policy, PolicyOutput};
+use crate::error::EvalError;
+use crate::policy::PolicyError;
+use crate::policy::{Action, Observation, Policy, PolicyOutput, Privileged};
 use control::{angle_between, move_towards, turn_towards, yawed};
 use geometry::Shape;
 use grasp::{Grasp, HandBox};
@@ -475,16 +476,30 @@ impl Default for ScriptedExpert {
 }
 
 impl Policy for ScriptedExpert {
-    fn act(
-        &mut self,
-        obs: &Observation<'_>,
-        _instruction: &str,
-    ) -> Result<PolicyOutput, PolicyError> {
-        let env = obs.privileged.ok_or(EvalError::MissingInput {
+    /// The expert needs the simulator: without it there is nothing to act on.
+    fn act(&mut self, _obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        Err(PolicyError::MissingInput {
             policy: "ScriptedExpert",
-            what: "privileged simulator state (Observation::privileged)",
-        })?;
-        let a = self.step(env, obs.state)?;
+            what: "privileged simulator state (Policy::act_privileged with a sim-libero Env)".into(),
+        })
+    }
+
+    /// One action from the simulator's true state (`world` must be a sim-libero [`Env`]).
+    fn act_privileged(
+        &mut self,
+        _obs: &Observation<'_>,
+        world: &dyn Privileged,
+    ) -> Result<PolicyOutput, PolicyError> {
+        let env = world
+            .as_any()
+            .downcast_ref::<Env>()
+            .ok_or_else(|| PolicyError::MissingInput {
+                policy: "ScriptedExpert",
+                what: "a sim-libero Env as the privileged world".into(),
+            })?;
+        let a = self
+            .step(env, &env.observation())
+            .map_err(|e| e.into_policy_error("ScriptedExpert"))?;
         Ok(PolicyOutput {
             actions: vec![a],
             hidden: Vec::new(),

@@ -1,6 +1,7 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
+use crate::intervention::TrackRecord;
 use crate::intervention::CommandKind;
 use nalgebra::{Matrix3, Vector3};
 use probeact_cbf::Zone;
@@ -125,7 +126,18 @@ fn marks_land_at_their_projections() {
     let mut r = record();
     // A track at world (0.1, 0, 0): 1 m below the camera, 0.1 m right.
     let f = cam.focal_px();
-    r.tracks = vec![(7, [0.1, 0.0, 0.0], true), (8, [0.0, 0.1, 0.0], false)];
+    r.tracks = vec![
+        TrackRecord {
+            id: 7,
+            position: [0.1, 0.0, 0.0],
+            seen: true,
+        },
+        TrackRecord {
+            id: 8,
+            position: [0.0, 0.1, 0.0],
+            seen: false,
+        },
+    ];
     r.target = Some(7);
     r.zones = vec![Zone {
         center: Point3::new(-0.1, -0.1, 0.0),
@@ -224,7 +236,11 @@ proptest! {
         let mut r = record();
         for (i, (x, y, z)) in pts.iter().enumerate() {
             let p = [*x, if nan && i == 0 { f64::NAN } else { *y }, *z];
-            r.tracks.push((i as u64, p, i % 2 == 0));
+            r.tracks.push(TrackRecord {
+                id: i as u64,
+                position: p,
+                seen: i % 2 == 0,
+            });
             r.detections.push(p);
             r.zones.push(Zone { center: Point3::from(Vector3::new(p[0], p[1], p[2])), radius });
         }

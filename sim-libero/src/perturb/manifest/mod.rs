@@ -421,5 +421,4 @@ fn draw(
 }
 
 #[cfg(test)]
-#[path = "manifest_tests.rs"]
 mod tests;

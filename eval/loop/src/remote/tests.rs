@@ -5,7 +5,6 @@
 use super::json_numpy::{decode, encode_f32, encode_f64};
 use super::*;
 use probeact_probe::ImageTokens;
-use probeact_sim_libero::Images;
 use serde_json::json;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpListener;
@@ -23,30 +22,40 @@ fn client(url: &str) -> RemoteVla {
     .unwrap()
 }
 
-pub(super) fn sim_obs() -> probeact_sim_libero::Observation {
-    probeact_sim_libero::Observation {
-        proprio: [0.1, -0.2, 1.0, 3.0, 0.1, 0.0, 0.039, -0.039],
-        eef_pos: [0.1, -0.2, 1.0],
-        eef_quat: [1.0, 0.0, 0.0, 0.0],
-        hand_quat: [0.0, 1.0, 0.0, 0.0],
-        arm_qpos: [0.0; 7],
-        finger_qpos: [0.039, -0.039],
-        gripper_width: 0.078,
-        objects: Default::default(),
+pub(super) const PROPRIO: [f64; 8] = [0.1, -0.2, 1.0, 3.0, 0.1, 0.0, 0.039, -0.039];
+
+/// The two camera buffers of the test observation (4 × 3 pixels each).
+pub(super) struct TestImages {
+    pub(super) agentview: Vec<u8>,
+    pub(super) eye_in_hand: Vec<u8>,
+}
+
+pub(super) fn images() -> TestImages {
+    let img = |seed: u8| -> Vec<u8> { (0..4 * 3 * 3).map(|i| (i as u8).wrapping_mul(seed)).collect() };
+    TestImages {
+        agentview: img(7),
+        eye_in_hand: img(11),
     }
 }
 
-pub(super) fn images() -> Images {
-    let img = |w: usize, h: usize, seed: u8| RgbImage {
-        width: w,
-        height: h,
-        data: (0..w * h * 3)
-            .map(|i| (i as u8).wrapping_mul(seed))
-            .collect(),
+/// An observation of `imgs` (4 × 3 images) and `proprio`.
+pub(super) fn obs<'a>(proprio: &'a [f64], imgs: &'a TestImages, instruction: &'a str) -> Observation<'a> {
+    let cam = |name: &'a str, rgb: &'a [u8]| CameraImage {
+        name,
+        width: 4,
+        height: 3,
+        rgb,
     };
-    Images {
-        agentview: img(4, 3, 7),
-        eye_in_hand: img(4, 3, 11),
+    Observation {
+        images: vec![
+            cam(crate::cameras::AGENTVIEW, &imgs.agentview),
+            cam(crate::cameras::EYE_IN_HAND, &imgs.eye_in_hand),
+        ],
+        proprio,
+        ee: nalgebra::Point3::new(proprio[0], proprio[1], proprio[2]),
+        gripper_width: proprio[6] - proprio[7],
+        instruction,
+        step: 0,
     }
 }
 
@@ -90,11 +99,11 @@ fn error_string_plain_and_double_encoded() {
     let c = client("http://127.0.0.1:1/act");
     assert!(matches!(
         c.parse_reply("\"error\""),
-        Err(EvalError::ServerError { .. })
+        Err(LoopError::ServerError { .. })
     ));
     assert!(matches!(
         c.parse_reply("\"\\\"error\\\"\""),
-        Err(EvalError::ServerError { .. })
+        Err(LoopError::ServerError { .. })
     ));
     // A double-encoded chunk is accepted.
     let inner = numpy_reply(&oft_chunk(8)).to_string();
@@ -105,8 +114,8 @@ fn error_string_plain_and_double_encoded() {
 #[test]
 fn malformed_replies_name_the_field() {
     let c = client("http://127.0.0.1:1/act");
-    let field_of = |r: Result<PolicyOutput, EvalError>| match r {
-        Err(EvalError::Protocol { field, .. }) => field,
+    let field_of = |r: Result<PolicyOutput, LoopError>| match r {
+        Err(LoopError::Protocol { field, .. }) => field,
         other => panic!("expected a protocol error, got {other:?}"),
     };
     assert_eq!(field_of(c.parse_reply("not json")), "$");
@@ -133,7 +142,7 @@ fn nan_in_actions_is_an_error() {
     let mut chunk = oft_chunk(8);
     chunk[4][2] = f64::NAN;
     match c.parse_reply(&numpy_reply(&chunk).to_string()) {
-        Err(EvalError::NonFinite { what, index }) => {
+        Err(LoopError::NonFinite { what, index }) => {
             assert!(what.contains("actions[4]"), "{what}");
             assert_eq!(index, 2);
         }
@@ -191,40 +200,36 @@ fn hidden_states_pooled_and_raw() {
     let bad = json!({"actions": numpy_reply(&oft_chunk(8)), "hidden_states": encode_f32(&[0.0; 10], &[5, 2])});
     assert!(matches!(
         c.parse_reply(&bad.to_string()),
-        Err(EvalError::Protocol { .. })
+        Err(LoopError::Protocol { .. })
     ));
     let nan = json!({"actions": numpy_reply(&oft_chunk(8)), "hidden_states": encode_f32(&[f32::NAN; 4], &[1, 1, 4])});
     assert!(matches!(
         c.parse_reply(&nan.to_string()),
-        Err(EvalError::NonFinite { .. })
+        Err(LoopError::NonFinite { .. })
     ));
     let layers = json!({"actions": numpy_reply(&oft_chunk(8)), "hidden_states": encode_f32(&[0.0; 4], &[1, 1, 4]), "hidden_layer": [1, 2]});
     assert!(matches!(
         c.parse_reply(&layers.to_string()),
-        Err(EvalError::Protocol { .. })
+        Err(LoopError::Protocol { .. })
     ));
 }
 
 #[test]
 fn request_matches_the_protocol() {
     let c = client("http://127.0.0.1:1/act");
-    let (s, imgs) = (sim_obs(), images());
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
-    let body = c.request_body(&obs, "pick up the bowl").unwrap();
+    let imgs = images();
+    let obs = obs(&PROPRIO, &imgs, "pick up the bowl");
+    let body = c.request_body(&obs).unwrap();
     let full = decode(&body["full_image"]).unwrap();
     assert_eq!(body["full_image"]["dtype"], "|u1");
     assert_eq!(full.shape, vec![3, 4, 3]);
-    assert_eq!(full.data[5], f64::from(imgs.agentview.data[5]));
+    assert_eq!(full.data[5], f64::from(imgs.agentview[5]));
     assert_eq!(
         decode(&body["wrist_image"]).unwrap().data[4],
-        f64::from(imgs.eye_in_hand.data[4])
+        f64::from(imgs.eye_in_hand[4])
     );
     assert_eq!(body["state"]["dtype"], "<f8");
-    assert_eq!(decode(&body["state"]).unwrap().data, s.proprio.to_vec());
+    assert_eq!(decode(&body["state"]).unwrap().data, PROPRIO.to_vec());
     assert_eq!(body["instruction"], "pick up the bowl");
     // Rotation by 180°: the first pixel becomes the last.
     let rot = RemoteVla::new(RemoteVlaConfig {
@@ -232,30 +237,33 @@ fn request_matches_the_protocol() {
         ..Default::default()
     })
     .unwrap();
-    let full = decode(&rot.request_body(&obs, "x").unwrap()["full_image"]).unwrap();
+    let full = decode(&rot.request_body(&obs).unwrap()["full_image"]).unwrap();
     let n = full.data.len();
     assert_eq!(
         full.data[n - 3..],
-        imgs.agentview.data[..3]
+        imgs.agentview[..3]
             .iter()
             .map(|b| f64::from(*b))
             .collect::<Vec<_>>()[..]
     );
     // No images, NaN state.
     let no_img = Observation {
-        images: None,
-        ..obs
+        images: Vec::new(),
+        ..obs.clone()
     };
     assert!(matches!(
-        c.request_body(&no_img, "x"),
-        Err(EvalError::MissingInput { .. })
+        c.request_body(&no_img),
+        Err(LoopError::MissingInput { .. })
     ));
-    let mut nan = sim_obs();
-    nan.proprio[3] = f64::NAN;
-    let obs_nan = Observation { state: &nan, ..obs };
+    let mut nan = PROPRIO;
+    nan[3] = f64::NAN;
+    let obs_nan = Observation {
+        proprio: &nan,
+        ..obs.clone()
+    };
     assert!(matches!(
-        c.request_body(&obs_nan, "x"),
-        Err(EvalError::NonFinite { index: 3, .. })
+        c.request_body(&obs_nan),
+        Err(LoopError::NonFinite { index: 3, .. })
     ));
 }
 
@@ -365,23 +373,19 @@ fn talks_to_a_stand_in_deploy_server() {
         (200, reply.to_string())
     });
     let mut vla = client(&url);
-    let (s, imgs) = (sim_obs(), images());
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
-    let out = vla.act(&obs, "put the bowl on the plate").unwrap();
+    let imgs = images();
+    let o = obs(&PROPRIO, &imgs, "put the bowl on the plate");
+    let out = vla.act(&o).unwrap();
     assert_eq!(out.actions.len(), 8);
     assert_eq!(out.actions[0][0], 25.0);
     assert_eq!(out.actions[0][6], -1.0);
     assert_eq!(out.hidden[0].layer(), Some(12));
     let req = seen.recv_timeout(Duration::from_secs(5)).unwrap();
-    assert_eq!(decode(&req["state"]).unwrap().data, s.proprio.to_vec());
+    assert_eq!(decode(&req["state"]).unwrap().data, PROPRIO.to_vec());
     // The stand-in fails (as a server exception would) on an empty instruction: "error" with HTTP 200.
     assert!(matches!(
-        vla.act(&obs, ""),
-        Err(EvalError::ServerError { .. })
+        vla.act(&obs(&PROPRIO, &imgs, "")),
+        Err(LoopError::ServerError { .. })
     ));
     assert_eq!(
         seen.recv_timeout(Duration::from_secs(5)).unwrap()["instruction"],
@@ -389,11 +393,8 @@ fn talks_to_a_stand_in_deploy_server() {
     );
     // The client's own shape check stops an inconsistent image before anything is sent.
     let mut bad_imgs = images();
-    bad_imgs.eye_in_hand.data.pop();
-    let bad = Observation {
-        images: Some(&bad_imgs),
-        ..obs
-    };
-    assert!(matches!(vla.act(&bad, "x"), Err(EvalError::Shape { .. })));
+    bad_imgs.eye_in_hand.pop();
+    let bad = obs(&PROPRIO, &bad_imgs, "x");
+    assert!(matches!(vla.act(&bad), Err(LoopError::Shape { .. })));
     assert!(seen.try_recv().is_err());
 }

@@ -6,7 +6,7 @@ use probeact_tracker::TrackerConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-use crate::error::EvalError;
+use crate::error::LoopError;
 
 /// When the CBF filter may act (the `phase_is_pre_grasp` argument of `Escalation::apply`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -87,9 +87,9 @@ impl InterventionConfig {
     /// Checks every component's ranges.
     ///
     /// # Errors
-    /// [`EvalError::Config`] naming the section and the component's complaint.
-    pub fn validate(&self) -> Result<(), EvalError> {
-        let bad = |field: &str, reason: String| EvalError::Config {
+    /// [`LoopError::Config`] naming the section and the component's complaint.
+    pub fn validate(&self) -> Result<(), LoopError> {
+        let bad = |field: &str, reason: String| LoopError::Config {
             field: field.into(),
             reason,
         };
@@ -104,14 +104,14 @@ impl InterventionConfig {
     /// Parses a TOML text (`origin` names it in errors) and validates it.
     ///
     /// # Errors
-    /// [`EvalError::Format`] for syntax errors, unknown keys and wrong types (with toml's line and column);
-    /// [`EvalError::Config`] for out-of-range values.
-    pub fn from_toml(text: &str, origin: &str) -> Result<Self, EvalError> {
-        let c: Self = toml::from_str(text).map_err(|e| EvalError::Format {
+    /// [`LoopError::Format`] for syntax errors, unknown keys and wrong types (with toml's line and column);
+    /// [`LoopError::Config`] for out-of-range values.
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, LoopError> {
+        let c: Self = toml::from_str(text).map_err(|e| LoopError::Format {
             path: origin.into(),
             reason: e.to_string(),
         })?;
-        c.validate().map_err(|e| EvalError::Format {
+        c.validate().map_err(|e| LoopError::Format {
             path: origin.into(),
             reason: e.to_string(),
         })?;
@@ -121,9 +121,9 @@ impl InterventionConfig {
     /// Reads and validates a TOML file.
     ///
     /// # Errors
-    /// [`EvalError::Io`] when it cannot be read, else as [`from_toml`](Self::from_toml).
-    pub fn load(path: &Path) -> Result<Self, EvalError> {
-        let text = std::fs::read_to_string(path).map_err(|source| EvalError::Io {
+    /// [`LoopError::Io`] when it cannot be read, else as [`from_toml`](Self::from_toml).
+    pub fn load(path: &Path) -> Result<Self, LoopError> {
+        let text = std::fs::read_to_string(path).map_err(|source| LoopError::Io {
             path: path.to_path_buf(),
             source,
         })?;
@@ -133,9 +133,9 @@ impl InterventionConfig {
     /// The configuration as TOML, every key followed by a comment with its unit (`config --defaults`).
     ///
     /// # Errors
-    /// [`EvalError::Format`] if serialisation fails (it does not for finite values).
-    pub fn to_annotated_toml(&self) -> Result<String, EvalError> {
-        let text = toml::to_string(self).map_err(|e| EvalError::Format {
+    /// [`LoopError::Format`] if serialisation fails (it does not for finite values).
+    pub fn to_annotated_toml(&self) -> Result<String, LoopError> {
+        let text = toml::to_string(self).map_err(|e| LoopError::Format {
             path: "<config>".into(),
             reason: e.to_string(),
         })?;

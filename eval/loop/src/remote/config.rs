@@ -1,6 +1,6 @@
 //! [`RemoteVlaConfig`]: where the deploy server is, how long to wait for it and how often to retry it.
 
-use crate::error::EvalError;
+use crate::error::LoopError;
 use serde::{Deserialize, Serialize};
 use std::time::Duration;
 
@@ -23,6 +23,10 @@ pub struct RemoteVlaConfig {
     /// Actions the reply must hold (default `Some(8)`, OpenVLA-OFT's `NUM_ACTIONS_CHUNK` for LIBERO); `None`
     /// accepts any non-empty chunk.
     pub chunk: Option<usize>,
+    /// The camera sent as `full_image` (default `agentview`).
+    pub full_image_camera: String,
+    /// The camera sent as `wrist_image` (default `robot0_eye_in_hand`).
+    pub wrist_image_camera: String,
     /// Rotate images by 180° before sending (default false: sim-libero's default camera orientation,
     /// `Orientation::OpenVlaOft`, already is the rotated image; set true for upright images).
     pub rotate_180: bool,
@@ -51,6 +55,8 @@ impl Default for RemoteVlaConfig {
             timeout_s: 30.0,
             connect_timeout_s: 5.0,
             chunk: Some(8),
+            full_image_camera: crate::policy::cameras::AGENTVIEW.into(),
+            wrist_image_camera: crate::policy::cameras::EYE_IN_HAND.into(),
             rotate_180: false,
             libero_gripper: true,
             max_reply_bytes: 256 << 20,
@@ -62,15 +68,15 @@ impl Default for RemoteVlaConfig {
     }
 }
 
-fn config_err(field: &str, reason: String) -> EvalError {
-    EvalError::Config {
+fn config_err(field: &str, reason: String) -> LoopError {
+    LoopError::Config {
         field: field.into(),
         reason,
     }
 }
 
 /// `v` as a positive duration.
-pub(crate) fn secs(field: &str, v: f64) -> Result<Duration, EvalError> {
+pub(crate) fn secs(field: &str, v: f64) -> Result<Duration, LoopError> {
     if v.is_finite() && v > 0.0 {
         Ok(Duration::from_secs_f64(v))
     } else {
@@ -84,7 +90,7 @@ pub(crate) fn secs(field: &str, v: f64) -> Result<Duration, EvalError> {
 impl RemoteVlaConfig {
     /// Checks every field: an http:// URL, positive finite timeouts, a chunk of at least 1, retries within
     /// [`MAX_RETRIES_LIMIT`], a non-negative initial wait no longer than the longest one, a factor ≥ 1.
-    pub fn validate(&self) -> Result<(), EvalError> {
+    pub fn validate(&self) -> Result<(), LoopError> {
         if !(self.url.starts_with("http://") || self.url.starts_with("https://")) {
             return Err(config_err(
                 "url",
@@ -183,7 +189,7 @@ mod tests {
     #[test]
     fn each_bad_field_is_named() {
         let field = |c: RemoteVlaConfig| match c.validate() {
-            Err(EvalError::Config { field, .. }) => field,
+            Err(LoopError::Config { field, .. }) => field,
             other => panic!("expected a config error, got {other:?}"),
         };
         let d = RemoteVlaConfig::default;

@@ -9,21 +9,17 @@
 //! | `weights` | probe and BcPolicy safetensors | `TrainedProbe::load`, `BcPolicy::load` |
 //! | `config` | intervention TOML, benchmark manifest JSON | `InterventionConfig::load` (what `probeact config --check` and `eval --config` call), `Manifest::read_json`, `Manifest::check_tasks` |
 //!
-//! The checks of each error's variant and fields live beside the readers (sim-libero `bddl_tests.rs`,
+//! The checks of each error's variant and fields live beside the readers (sim-libero `bddl/tests.rs`,
 //! `sexpr.rs`, `init_states.rs` and `tests/errors.rs`; probe `tests/probe_file.rs`; eval `policy/bc/tests.rs`
-//! and `intervention/config.rs`; sim-libero `perturb/manifest_tests.rs`). This file asserts what a user
+//! and `intervention/config.rs`; sim-libero `perturb/manifest/tests.rs`). This file asserts what a user
 //! reads: the path and the problem in the message, for every kind of damage, including truncation at many
 //! points and single bit flips. Needs the LIBERO data of `./setup.sh`; about 8 s here once built.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-#[path = "bad_files/bddl.rs"]
 mod bddl;
-#[path = "bad_files/config.rs"]
 mod config;
-#[path = "bad_files/init_states.rs"]
 mod init_states;
-#[path = "bad_files/weights.rs"]
 mod weights;
 
 use std::fmt::Display;

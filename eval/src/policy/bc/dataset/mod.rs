@@ -362,5 +362,4 @@ impl DemoDataset {
 }
 
 #[cfg(test)]
-#[path = "dataset_tests.rs"]
 mod tests;

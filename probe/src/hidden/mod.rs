@@ -295,5 +295,4 @@ fn bin(i: usize, g: usize, n: usize) -> (usize, usize) {
 }
 
 #[cfg(test)]
-#[path = "hidden_tests.rs"]
 mod tests;

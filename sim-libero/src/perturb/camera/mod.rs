@@ -176,5 +176,4 @@ pub(crate) fn check_level(field: &'static str, level: u8) -> Result<u8> {
 }
 
 #[cfg(test)]
-#[path = "camera_tests.rs"]
 mod tests;

@@ -270,5 +270,4 @@ fn push_back_action(config: &CbfConfig, from: &Point3<f64>, ee: &Point3<f64>) ->
 }
 
 #[cfg(test)]
-#[path = "escalation_tests.rs"]
 mod tests;

@@ -8,7 +8,7 @@
 //! deterministic model would give the identical wrong answer, so it is reported at once.
 
 use super::config::RemoteVlaConfig;
-use crate::error::EvalError;
+use crate::error::LoopError;
 use std::time::Duration;
 
 /// The outcome of one failed attempt.
@@ -17,7 +17,7 @@ pub(crate) enum Fault {
     /// Worth retrying; the text says what happened.
     Transient(String),
     /// Reported as is.
-    Permanent(EvalError),
+    Permanent(LoopError),
 }
 
 /// Whether an HTTP status is a transient fault: 5xx, 408 Request Timeout, 429 Too Many Requests.
@@ -41,14 +41,14 @@ pub(crate) fn transient_ureq(e: &ureq::Error) -> bool {
 #[derive(Debug)]
 pub(crate) struct GaveUp {
     /// The error to report.
-    pub(crate) error: EvalError,
+    pub(crate) error: LoopError,
     /// Attempts made, the last included.
     pub(crate) attempts: u32,
 }
 
 /// Runs `attempt(i)` for `i = 0, 1, …` until it succeeds, fails permanently or `max_retries + 1` attempts
 /// have failed transiently, calling `sleep(config.backoff(i))` before attempt `i > 0`. Returns the value and
-/// the number of attempts made. After the last transient fault, the error is [`EvalError::Unavailable`]
+/// the number of attempts made. After the last transient fault, the error is [`LoopError::Unavailable`]
 /// naming the last fault, the attempts and the other faults seen.
 pub(crate) fn with_retries<T>(
     config: &RemoteVlaConfig,
@@ -81,7 +81,7 @@ pub(crate) fn with_retries<T>(
         }
     }
     Err(GaveUp {
-        error: EvalError::Unavailable {
+        error: LoopError::Unavailable {
             url: config.url.clone(),
             attempts,
             last,
@@ -140,7 +140,7 @@ mod tests {
         assert_eq!(waits, vec![0.1, 0.2, 0.3]);
         let text = g.error.to_string();
         match g.error {
-            EvalError::Unavailable {
+            LoopError::Unavailable {
                 attempts,
                 last,
                 earlier,
@@ -176,7 +176,7 @@ mod tests {
                 calls += 1;
                 match outcomes.get(i as usize).copied().unwrap_or(0) {
                     0 => Err(Fault::Transient(format!("t{i}"))),
-                    1 => Err(Fault::Permanent(EvalError::ServerError { url: c.url.clone() })),
+                    1 => Err(Fault::Permanent(LoopError::ServerError { url: c.url.clone() })),
                     _ => Ok(i),
                 }
             });
@@ -187,12 +187,12 @@ mod tests {
             match (stop.filter(|p| *p <= max_retries).map(|p| outcomes[p as usize]), r) {
                 (Some(2), Ok((v, n))) => { prop_assert_eq!(v + 1, n); prop_assert_eq!(n, calls); }
                 (Some(1), Err(g)) => {
-                    let ok = matches!(g.error, EvalError::ServerError { .. });
+                    let ok = matches!(g.error, LoopError::ServerError { .. });
                     prop_assert!(ok);
                     prop_assert_eq!(g.attempts, calls);
                 }
                 (None, Err(g)) => {
-                    let ok = matches!(g.error, EvalError::Unavailable { attempts, .. } if attempts == max_retries + 1);
+                    let ok = matches!(g.error, LoopError::Unavailable { attempts, .. } if attempts == max_retries + 1);
                     prop_assert!(ok);
                     prop_assert_eq!(g.attempts, max_retries + 1);
                 }

@@ -1,14 +1,22 @@
 //! A small synthetic-trajectory generator: straight-line end-effector moves, Panda-speed fingers, objects
 //! that ride along when attached and fall under gravity when let go; optional Gaussian noise.
-#![allow(dead_code)]
+//!
+//! The scenes of the crate's tests and of its benchmark (a bowl, a plate and a ramekin on a LIBERO-like
+//! table) are built here, so that `tests/` and `benches/` share one generator without including a file by
+//! path. It is an ordinary public module rather than one behind a feature: it is plain Rust over `nalgebra`
+//! (already a dependency), costs nothing at run time, and other crates may drive a [`Detector`] with the
+//! same scenes.
+//! It models nothing beyond what the machine reads, and is not part of the method.
 
 use nalgebra::{Point3, Vector3};
-use probeact_fsm::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs};
+
+use crate::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs};
 
 /// Finger travel per control step: a full 0.08 m stroke takes 8 actions in robosuite 1.4.
 pub const FINGER_STEP: f64 = 0.01;
 /// Control period, seconds (LIBERO runs at 20 Hz).
 pub const DT: f64 = 0.05;
+/// Gripper width fully open, metres.
 pub const OPEN: f64 = 0.08;
 /// Width with the fingertip pads touching (nothing between them).
 pub const CLOSED_ON_NOTHING: f64 = 0.001;
@@ -16,11 +24,15 @@ pub const CLOSED_ON_NOTHING: f64 = 0.001;
 /// The noise the defaults are designed for (per axis, per frame, σ in metres).
 #[derive(Debug, Clone, Copy)]
 pub struct Noise {
+    /// End-effector position, per axis.
     pub ee: f64,
+    /// Gripper width.
     pub q: f64,
+    /// Object positions and the placement target, per axis.
     pub obj: f64,
 }
 
+/// The design noise: 0.5 mm on the end-effector, 0.1 mm on the gripper width, 5 mm on objects.
 pub const DESIGN_NOISE: Noise = Noise {
     ee: 0.0005,
     q: 0.0001,
@@ -30,13 +42,18 @@ pub const DESIGN_NOISE: Noise = Noise {
 /// One generated control step.
 #[derive(Debug, Clone)]
 pub struct Frame {
+    /// End-effector position.
     pub ee: Point3<f64>,
+    /// Gripper width.
     pub q: f64,
+    /// Every object's position.
     pub objects: Vec<ObjectObs>,
+    /// The placement target the machine is told, if any.
     pub target: Option<Point3<f64>>,
 }
 
 impl Frame {
+    /// The frame as the machine reads it.
     pub fn obs(&self) -> KinematicObs<'_> {
         KinematicObs {
             ee: self.ee,
@@ -67,11 +84,13 @@ pub struct Script {
     frames: Vec<Frame>,
 }
 
+/// Shorthand for `Point3::new(x, y, z)`.
 pub fn p(x: f64, y: f64, z: f64) -> Point3<f64> {
     Point3::new(x, y, z)
 }
 
 impl Script {
+    /// An empty script with the end-effector at `ee` and the fingers open.
     pub fn new(ee: Point3<f64>) -> Self {
         Self {
             ee,
@@ -83,6 +102,7 @@ impl Script {
         }
     }
 
+    /// Adds object `id` resting at `pos`.
     pub fn object(mut self, id: u64, pos: Point3<f64>) -> Self {
         self.objects.push(Obj {
             id,
@@ -93,6 +113,7 @@ impl Script {
         self
     }
 
+    /// The placement target every frame reports.
     pub fn place_target(mut self, t: Option<Point3<f64>>) -> Self {
         self.target = t;
         self
@@ -108,6 +129,7 @@ impl Script {
         self
     }
 
+    /// `steps` frames with the arm still.
     pub fn wait(&mut self, steps: usize) -> &mut Self {
         for _ in 0..steps {
             self.tick();
@@ -175,6 +197,7 @@ impl Script {
         });
     }
 
+    /// The frames generated so far, noise-free.
     pub fn frames(&self) -> Vec<Frame> {
         self.frames.clone()
     }
@@ -208,6 +231,7 @@ pub struct Gauss {
 }
 
 impl Gauss {
+    /// A generator seeded with `seed`.
     pub fn new(seed: u64) -> Self {
         Self { state: seed }
     }
@@ -221,11 +245,13 @@ impl Gauss {
         ((z >> 11) as f64 + 0.5) / (1u64 << 53) as f64
     }
 
+    /// The next standard normal sample.
     pub fn next(&mut self) -> f64 {
         let (u, v) = (self.uniform(), self.uniform());
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }
 
+    /// Three independent samples scaled by `sigma`.
     pub fn vec(&mut self, sigma: f64) -> Vector3<f64> {
         Vector3::new(self.next(), self.next(), self.next()) * sigma
     }
@@ -237,6 +263,7 @@ pub fn run(frames: &[Frame]) -> Vec<(usize, Event)> {
     run_with(&mut fsm, frames)
 }
 
+/// Runs `fsm` over the frames from its current state; returns (frame index, event) pairs.
 pub fn run_with(fsm: &mut KinematicFsm, frames: &[Frame]) -> Vec<(usize, Event)> {
     frames
         .iter()
@@ -248,10 +275,15 @@ pub fn run_with(fsm: &mut KinematicFsm, frames: &[Frame]) -> Vec<(usize, Event)>
 // ---- The scenes. A LIBERO-like table at z = 0.90: a bowl (id 1), a plate (id 2, the placement target) and
 // a ramekin (id 3) off to the side. Grasps hold the bowl 3 cm below the grip site (a rim grasp).
 
+/// The bowl's id: the object every grasp scene goes for.
 pub const BOWL: u64 = 1;
+/// The plate's id.
 pub const PLATE: u64 = 2;
+/// The ramekin's id.
 pub const RAMEKIN: u64 = 3;
+/// Where the bowl starts.
 pub const BOWL_AT: Point3<f64> = Point3::new(0.0, 0.0, 0.90);
+/// Where the plate is: the placement target.
 pub const PLATE_AT: Point3<f64> = Point3::new(0.25, 0.12, 0.90);
 /// Where a phantom grasp closes: 6 cm beside the bowl, inside ρ_enter.
 pub const PHANTOM: Point3<f64> = Point3::new(0.06, 0.0, 0.93);

@@ -248,5 +248,4 @@ fn zoom_axis(len: usize, z: f64) -> Vec<(usize, usize, f64)> {
 }
 
 #[cfg(test)]
-#[path = "noise_tests.rs"]
 mod tests;

@@ -165,9 +165,7 @@ impl Problem {
     }
 }
 
-#[path = "bddl_parse.rs"]
 mod parse;
 
 #[cfg(test)]
-#[path = "bddl_tests.rs"]
 mod tests;

@@ -11,7 +11,10 @@
 //!   decoded too;
 //! - extension (our wrapper): the reply may instead be an object `{"actions": [...], "hidden_states": A,
 //!   "hidden_layer": ℓ}` where `A` is `R×C×D` (image patch tokens pooled to an R×C grid, 4×4 by default) or
-//!   `T×D` (raw patch tokens, `T` a square), or a list of such arrays with `hidden_layer` a list of layers.
+//!   `T×D` (raw patch tokens, `T` a square), or a list of such arrays with `hidden_layer` a list of layers;
+//!   with `"hidden_layout": {"images": [{"start", "rows", "cols"}, …], "language": [start, len] | null}` the
+//!   arrays are whole token sequences `T×D` (images, instruction, action queries) laid out as it says, so a
+//!   probe can pool any of them (the last token, the instruction) as it does in process.
 //!
 //! The client post-processes the gripper as OpenVLA-OFT's LIBERO client does (`normalize_gripper_action` with
 //! `binarize=True`, then `invert_gripper_action`): `g ← −sign(2g − 1)`, so LIBERO gets −1 open / +1 close.
@@ -21,20 +24,20 @@
 //! `timeout_s` is one —, HTTP 5xx, 408, 429) is retried up to `max_retries` times with exponential backoff;
 //! a permanent one (the string `"error"`, a malformed or wrongly shaped reply, NaN or infinite actions,
 //! HTTP 4xx, a reply over `max_reply_bytes`) is returned at once. Either way the error names what came back:
-//! retries run out as [`EvalError::Unavailable`] (the attempts, the last fault and the other faults seen); a
+//! retries run out as [`LoopError::Unavailable`] (the attempts, the last fault and the other faults seen); a
 //! permanent fault is its own variant (`ServerError`, `Protocol`, `NonFinite`, `Transport` for HTTP 4xx).
 
 mod config;
 pub mod json_numpy;
 mod reply;
 mod retry;
+pub mod stand_in;
 
 pub use config::{RemoteVlaConfig, MAX_RETRIES_LIMIT};
 
-use crate::error::{check_finite, EvalError, PolicyError};
-use crate::policy::{Observation, Policy, PolicyOutput};
+use crate::error::{check_finite, LoopError, PolicyError};
+use crate::policy::{CameraImage, Observation, Policy, PolicyOutput};
 use config::secs;
-use probeact_sim_libero::RgbImage;
 use retry::{transient_status, transient_ureq, with_retries, Fault};
 use serde_json::{Map, Value};
 
@@ -58,7 +61,7 @@ pub struct RemoteVla {
 
 impl RemoteVla {
     /// A client for `config.url`; checks the config ([`RemoteVlaConfig::validate`]) but does not connect.
-    pub fn new(config: RemoteVlaConfig) -> Result<Self, EvalError> {
+    pub fn new(config: RemoteVlaConfig) -> Result<Self, LoopError> {
         config.validate()?;
         let agent: ureq::Agent = ureq::Agent::config_builder()
             .timeout_global(Some(secs("timeout_s", config.timeout_s)?))
@@ -85,49 +88,39 @@ impl RemoteVla {
         &self.config
     }
 
-    /// The request body for one observation.
-    pub fn request_body(
-        &self,
-        obs: &Observation<'_>,
-        instruction: &str,
-    ) -> Result<Value, EvalError> {
-        let images = obs.images.ok_or(EvalError::MissingInput {
-            policy: "RemoteVla",
-            what: "camera images (Env::enable_cameras)",
-        })?;
-        check_finite("state", &obs.state.proprio)?;
+    /// The request body for one observation: the cameras named by [`RemoteVlaConfig::full_image_camera`]
+    /// and [`RemoteVlaConfig::wrist_image_camera`], the proprioception and the instruction.
+    ///
+    /// # Errors
+    /// [`LoopError::MissingInput`] for an absent camera, [`LoopError::Shape`] for a wrong image buffer,
+    /// [`LoopError::NonFinite`] for a NaN in the state.
+    pub fn request_body(&self, obs: &Observation<'_>) -> Result<Value, LoopError> {
+        let full = obs.require_image("RemoteVla", &self.config.full_image_camera)?;
+        let wrist = obs.require_image("RemoteVla", &self.config.wrist_image_camera)?;
+        check_finite("state", obs.proprio)?;
         let mut body = Map::new();
-        body.insert(
-            "full_image".into(),
-            self.image(&images.agentview, "full_image")?,
-        );
-        body.insert(
-            "wrist_image".into(),
-            self.image(&images.eye_in_hand, "wrist_image")?,
-        );
+        body.insert("full_image".into(), self.image(full));
+        body.insert("wrist_image".into(), self.image(wrist));
         body.insert(
             "state".into(),
-            json_numpy::encode_f64(&obs.state.proprio, &[8]),
+            json_numpy::encode_f64(obs.proprio, &[obs.proprio.len()]),
         );
-        body.insert("instruction".into(), Value::String(instruction.to_string()));
+        body.insert(
+            "instruction".into(),
+            Value::String(obs.instruction.to_string()),
+        );
         Ok(Value::Object(body))
     }
 
-    fn image(&self, img: &RgbImage, what: &str) -> Result<Value, EvalError> {
-        if img.data.len() != img.width * img.height * 3 {
-            return Err(EvalError::Shape {
-                what: what.into(),
-                expected: format!("{}×{}×3 bytes", img.height, img.width),
-                got: img.data.len().to_string(),
-            });
-        }
+    /// One checked image as a json_numpy `uint8 H×W×3` array, rotated if configured.
+    fn image(&self, img: &CameraImage<'_>) -> Value {
         let shape = [img.height, img.width, 3];
         if !self.config.rotate_180 {
-            return Ok(json_numpy::encode_u8(&img.data, &shape));
+            return json_numpy::encode_u8(img.rgb, &shape);
         }
         // A 180° rotation of a row-major image reverses the pixel order.
-        let rotated: Vec<u8> = img.data.chunks_exact(3).rev().flatten().copied().collect();
-        Ok(json_numpy::encode_u8(&rotated, &shape))
+        let rotated: Vec<u8> = img.rgb.chunks_exact(3).rev().flatten().copied().collect();
+        json_numpy::encode_u8(&rotated, &shape)
     }
 }
 
@@ -140,7 +133,7 @@ impl RemoteVla {
             if transient_ureq(&e) {
                 Fault::Transient(message)
             } else {
-                Fault::Permanent(EvalError::Transport {
+                Fault::Permanent(LoopError::Transport {
                     url: url.clone(),
                     message,
                 })
@@ -166,7 +159,7 @@ impl RemoteVla {
         if transient_status(status.as_u16()) {
             Err(Fault::Transient(message))
         } else {
-            Err(Fault::Permanent(EvalError::Transport {
+            Err(Fault::Permanent(LoopError::Transport {
                 url: url.clone(),
                 message,
             }))
@@ -177,12 +170,8 @@ impl RemoteVla {
 impl Policy for RemoteVla {
     /// Sends the observation, retrying transient faults (see [`RemoteVlaConfig::max_retries`]); a reply that
     /// arrives but is wrong is never retried.
-    fn act(
-        &mut self,
-        obs: &Observation<'_>,
-        instruction: &str,
-    ) -> Result<PolicyOutput, PolicyError> {
-        let body = self.request_body(obs, instruction)?.to_string();
+    fn act(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        let body = self.request_body(obs)?.to_string();
         self.stats.calls += 1;
         let sent = with_retries(&self.config, std::thread::sleep, |_| self.attempt(&body));
         let result = match sent {

@@ -2,16 +2,16 @@
 //! and the optional hidden states of our wrapper's extension.
 
 use super::{json_numpy, sign, snippet, RemoteVla};
-use crate::error::{check_finite, EvalError};
+use crate::error::{check_finite, LoopError};
 use crate::policy::{Action, PolicyOutput};
 use probeact_probe::{HiddenState, ImageTokens, TokenLayout};
 use serde_json::{Map, Value};
 
 impl RemoteVla {
     /// Decodes a reply body (the JSON text) into actions and hidden states, post-processing the gripper.
-    pub fn parse_reply(&self, text: &str) -> Result<PolicyOutput, EvalError> {
+    pub fn parse_reply(&self, text: &str) -> Result<PolicyOutput, LoopError> {
         let url = &self.config.url;
-        let proto = |field: &str, message: String| EvalError::Protocol {
+        let proto = |field: &str, message: String| LoopError::Protocol {
             url: url.clone(),
             field: field.into(),
             message,
@@ -21,12 +21,12 @@ impl RemoteVla {
         // A double-encoding server sends the JSON text as a JSON string.
         if let Value::String(s) = &v {
             if s == "error" {
-                return Err(EvalError::ServerError { url: url.clone() });
+                return Err(LoopError::ServerError { url: url.clone() });
             }
             v = serde_json::from_str(s)
                 .map_err(|e| proto("$", format!("a string holding {}", not_json(s, &e))))?;
             if v.as_str() == Some("error") {
-                return Err(EvalError::ServerError { url: url.clone() });
+                return Err(LoopError::ServerError { url: url.clone() });
             }
         }
         let (actions_v, extra) = match v {
@@ -62,9 +62,9 @@ impl RemoteVla {
         Ok(PolicyOutput { actions, hidden })
     }
 
-    fn actions(&self, v: &Value) -> Result<Vec<Action>, EvalError> {
+    fn actions(&self, v: &Value) -> Result<Vec<Action>, LoopError> {
         let url = &self.config.url;
-        let proto = |field: String, message: String| EvalError::Protocol {
+        let proto = |field: String, message: String| LoopError::Protocol {
             url: url.clone(),
             field,
             message,
@@ -119,9 +119,9 @@ impl RemoteVla {
             .collect()
     }
 
-    fn hidden(&self, o: &Map<String, Value>) -> Result<Vec<HiddenState>, EvalError> {
+    fn hidden(&self, o: &Map<String, Value>) -> Result<Vec<HiddenState>, LoopError> {
         let url = &self.config.url;
-        let proto = |field: String, message: String| EvalError::Protocol {
+        let proto = |field: String, message: String| LoopError::Protocol {
             url: url.clone(),
             field,
             message,
@@ -142,6 +142,15 @@ impl RemoteVla {
                 .collect(),
             Some(x) => vec![x.as_u64().and_then(|x| u32::try_from(x).ok())],
         };
+        // Extension: a server whose hidden states are a whole token sequence (images, instruction, action
+        // queries; `[tokens, dim]` arrays) says where the images and the instruction are, as a TokenLayout.
+        let layout: Option<TokenLayout> = match o.get("hidden_layout") {
+            None | Some(Value::Null) => None,
+            Some(v) => Some(
+                serde_json::from_value(v.clone())
+                    .map_err(|e| proto("hidden_layout".into(), e.to_string()))?,
+            ),
+        };
         if layers.len() != arrays.len()
             || layers.iter().any(Option::is_none) && o.contains_key("hidden_layer")
         {
@@ -157,6 +166,21 @@ impl RemoteVla {
             .map(|(i, (a, layer))| {
                 let field = format!("hidden_states[{i}]");
                 let arr = json_numpy::decode_any(a).map_err(|e| proto(field.clone(), e.0))?;
+                if let Some(layout) = &layout {
+                    let [tokens, dim] = arr.shape[..] else {
+                        return Err(proto(
+                            format!("{field}.shape"),
+                            format!("{:?}, expected [tokens, dim] with hidden_layout", arr.shape),
+                        ));
+                    };
+                    check_finite(&format!("reply from {url}: {field}"), &arr.data)?;
+                    let data = arr.data.iter().map(|x| *x as f32).collect();
+                    let hs = HiddenState::new(tokens, dim, data, layout.clone())?;
+                    return Ok(match layer {
+                        Some(l) => hs.with_layer(l),
+                        None => hs,
+                    });
+                }
                 let (rows, cols, dim) = match arr.shape[..] {
                     [r, c, d] => (r, c, d),
                     [t, d] => {
@@ -234,7 +258,7 @@ mod tests {
     use super::*;
     use serde_json::json;
 
-    fn reply_with_hidden(hidden: Value) -> Result<PolicyOutput, EvalError> {
+    fn reply_with_hidden(hidden: Value) -> Result<PolicyOutput, LoopError> {
         let vla = RemoteVla::new(RemoteVlaConfig::default()).unwrap();
         let actions: Vec<Value> = (0..8).map(|_| encode_f64(&[0.0; 7], &[7])).collect();
         vla.parse_reply(&json!({"actions": actions, "hidden_states": hidden}).to_string())

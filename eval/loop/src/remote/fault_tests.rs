@@ -5,7 +5,7 @@
 
 use super::faulty_server::{valid_chunk, FaultyServer, Reply};
 use super::json_numpy::encode_f64;
-use super::tests::{images, sim_obs};
+use super::tests::{images, obs, PROPRIO};
 use super::*;
 use std::net::TcpListener;
 use std::time::{Duration, Instant};
@@ -26,30 +26,25 @@ fn config(url: &str, max_retries: u32, timeout_s: f64) -> RemoteVlaConfig {
 }
 
 /// One `act` call with the test observation.
-fn act(vla: &mut RemoteVla) -> Result<PolicyOutput, EvalError> {
-    let (s, imgs) = (sim_obs(), images());
-    let obs = Observation {
-        state: &s,
-        images: Some(&imgs),
-        privileged: None,
-    };
-    vla.act(&obs, "put the bowl on the plate")
+fn act(vla: &mut RemoteVla) -> Result<PolicyOutput, LoopError> {
+    let imgs = images();
+    vla.act(&obs(&PROPRIO, &imgs, "put the bowl on the plate"))
 }
 
 /// The message of a permanent transport fault (HTTP 4xx, an oversized reply).
-fn transport_message(r: Result<PolicyOutput, EvalError>) -> String {
+fn transport_message(r: Result<PolicyOutput, LoopError>) -> String {
     match r {
-        Err(EvalError::Transport { message, .. }) => message,
+        Err(LoopError::Transport { message, .. }) => message,
         other => panic!("expected a transport error, got {other:?}"),
     }
 }
 
 /// Retries run out: the attempts, the last fault, and the full message (what an errored record keeps).
-fn unavailable(r: Result<PolicyOutput, EvalError>) -> (u32, String, String) {
+fn unavailable(r: Result<PolicyOutput, LoopError>) -> (u32, String, String) {
     let e = r.expect_err("retries should run out");
     let text = e.to_string();
     match e {
-        EvalError::Unavailable { attempts, last, .. } => (attempts, last, text),
+        LoopError::Unavailable { attempts, last, .. } => (attempts, last, text),
         other => panic!("expected Unavailable, got {other:?}"),
     }
 }
@@ -178,7 +173,7 @@ fn a_connection_dropped_without_reply_is_retried() {
 
 /// A server that answers `body` (HTTP 200) every time, called with 3 retries allowed: the error, and the
 /// requests it saw (1: permanent faults are not retried).
-fn permanent(body: String) -> (EvalError, usize) {
+fn permanent(body: String) -> (LoopError, usize) {
     let server = FaultyServer::start(vec![Reply::Body(body)]);
     let mut vla = RemoteVla::new(config(&server.url, 3, 0.3)).unwrap();
     let e = act(&mut vla).unwrap_err();
@@ -189,7 +184,7 @@ fn permanent(body: String) -> (EvalError, usize) {
 #[test]
 fn the_string_error_is_not_retried() {
     let (e, n) = permanent("\"error\"".into());
-    assert!(matches!(e, EvalError::ServerError { .. }), "{e:?}");
+    assert!(matches!(e, LoopError::ServerError { .. }), "{e:?}");
     assert_eq!(n, 1);
     assert!(e.to_string().contains("reply \"error\""), "{e}");
 }
@@ -198,7 +193,7 @@ fn the_string_error_is_not_retried() {
 fn malformed_json_is_not_retried_and_shows_what_came_back() {
     let (e, n) = permanent("{\"actions\": [[0.1, 0.2".into());
     match &e {
-        EvalError::Protocol { field, message, .. } => {
+        LoopError::Protocol { field, message, .. } => {
             assert_eq!(field, "$");
             assert!(message.contains("not JSON"), "{message}");
             assert!(message.contains("{\"actions\": [[0.1, 0.2"), "{message}");
@@ -217,7 +212,7 @@ fn wrongly_shaped_arrays_are_not_retried() {
     let six: Vec<Value> = (0..8).map(|_| encode_f64(&[0.0; 6], &[6])).collect();
     let (e, n) = permanent(Value::Array(six).to_string());
     match &e {
-        EvalError::Protocol { field, message, .. } => {
+        LoopError::Protocol { field, message, .. } => {
             assert_eq!(field, "actions[0]");
             assert!(message.contains("shape [6], expected [7]"), "{message}");
         }
@@ -245,7 +240,7 @@ fn nan_and_infinite_actions_are_not_retried() {
     chunk[6] = encode_f64(&[0.0, 0.0, f64::NAN, 0.0, 0.0, 0.0, 1.0], &[7]);
     let (e, n) = permanent(chunk.to_string());
     match &e {
-        EvalError::NonFinite { what, index } => {
+        LoopError::NonFinite { what, index } => {
             assert!(what.contains("actions[6]"), "{what}");
             assert_eq!(*index, 2);
         }

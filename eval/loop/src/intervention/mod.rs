@@ -23,7 +23,7 @@ pub mod config;
 
 use nalgebra::{Point3, Vector3};
 use probeact_cbf::{
-    CbfError, ClosedForm, Command, Escalation, QpFilter, Response, SafetyFilter, Zone,
+    ClosedForm, Command, Escalation, QpFilter, Response, SafetyFilter, Zone,
 };
 use probeact_fsm::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs, Phase};
 use probeact_probe::{HiddenState, Probe};
@@ -32,7 +32,8 @@ use serde::{Deserialize, Serialize};
 
 pub use config::{FilterKind, Gate, InterventionConfig, LoopConfig};
 
-use crate::error::EvalError;
+use crate::episode::Chain;
+use crate::error::LoopError;
 use crate::policy::Action;
 
 /// What the chain perceives this step.
@@ -84,8 +85,8 @@ pub enum CommandKind {
 pub struct StepRecord {
     /// Detections of this step's perception (empty when none), metres.
     pub detections: Vec<[f64; 3]>,
-    /// Live tracks after this step: (id, position, seen this frame).
-    pub tracks: Vec<(u64, [f64; 3], bool)>,
+    /// Live tracks after this step.
+    pub tracks: Vec<TrackRecord>,
     /// The state machine's phase after this step.
     pub phase: Phase,
     /// The state machine's grasp target after this step.
@@ -106,8 +107,67 @@ pub struct StepRecord {
     pub correction: f64,
     /// The subtask index after this step (advanced on Placed).
     pub subtask: usize,
-    /// A probe or filter error this step, as text (the step still produced a safe action).
-    pub error: Option<String>,
+    /// A probe, escalation or filter error this step (the step still produced a safe action).
+    pub error: Option<StepFault>,
+}
+
+/// One live track in a [`StepRecord`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackRecord {
+    /// The track's identity.
+    pub id: u64,
+    /// Its position, metres.
+    pub position: [f64; 3],
+    /// Whether a detection was matched to it this frame.
+    pub seen: bool,
+}
+
+/// The stage of the chain where a step's error arose.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum FaultStage {
+    /// The probe could not read the hidden state: the frame counts as one without detections.
+    Probe,
+    /// The escalation could not record a failure.
+    Escalation,
+    /// The ρ_clear flush could not run.
+    Flush,
+    /// The filter failed: zero translation was sent.
+    Filter,
+}
+
+/// An error inside one chain step, with where it arose.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepFault {
+    /// Where.
+    pub stage: FaultStage,
+    /// The component's message.
+    pub message: String,
+}
+
+impl StepFault {
+    fn new(stage: FaultStage, e: impl std::fmt::Display) -> Self {
+        Self {
+            stage,
+            message: e.to_string(),
+        }
+    }
+}
+
+impl std::fmt::Display for StepFault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let stage = match self.stage {
+            FaultStage::Probe => "probe",
+            FaultStage::Escalation => "escalation",
+            FaultStage::Flush => "flush",
+            FaultStage::Filter => "filter",
+        };
+        write!(f, "{stage}: {}", self.message)?;
+        if self.stage == FaultStage::Filter {
+            write!(f, "; zero translation sent")?;
+        }
+        Ok(())
+    }
 }
 
 /// The chain, generic over its four components.
@@ -138,14 +198,14 @@ pub type DefaultIntervention<P> =
 /// The default chain built from a config.
 ///
 /// # Errors
-/// [`EvalError::Config`] when a component rejects its parameters.
+/// [`LoopError::Config`] when a component rejects its parameters.
 pub fn from_config<P: Probe>(
     probe: P,
     config: &InterventionConfig,
     subtasks: usize,
-) -> Result<DefaultIntervention<P>, EvalError> {
+) -> Result<DefaultIntervention<P>, LoopError> {
     config.validate()?;
-    let cfg = |what: &str, e: String| EvalError::Config {
+    let cfg = |what: &str, e: String| LoopError::Config {
         field: what.into(),
         reason: e,
     };
@@ -227,7 +287,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
             Perception::Hidden(h) => match self.probe.predict(h) {
                 Ok(d) => d.iter().map(|d| d.position).collect(),
                 Err(e) => {
-                    error = Some(format!("probe: {e}"));
+                    error = Some(StepFault::new(FaultStage::Probe, e));
                     Vec::new()
                 }
             },
@@ -257,7 +317,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
             self.fired = true;
             match self.escalation.record_failure(at) {
                 Ok(r) => zone_added = Some(matches!(r, Response::ZoneAdded(_))),
-                Err(e) => error = Some(format!("escalation: {e}")),
+                Err(e) => error = Some(StepFault::new(FaultStage::Escalation, e)),
             }
         }
         if let Some(Event::Placed { target_id, .. }) = event {
@@ -271,7 +331,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
         let flushed = match self.escalation.on_ee(&input.ee, input.true_target) {
             Ok(f) => f,
             Err(e) => {
-                error.get_or_insert_with(|| format!("flush: {e}"));
+                error.get_or_insert_with(|| StepFault::new(FaultStage::Flush, e));
                 false
             }
         };
@@ -292,7 +352,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
                 Ok(Command::Passthrough(_)) => (u, CommandKind::Passthrough),
                 Ok(c) => (into_box(c.translation()), kind(&c)),
                 Err(e) => {
-                    error = Some(stop_reason(&e));
+                    error = Some(StepFault::new(FaultStage::Filter, e));
                     (Vector3::zeros(), CommandKind::Stopped)
                 }
             };
@@ -304,12 +364,10 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
                 .tracker
                 .tracks()
                 .iter()
-                .map(|t| {
-                    (
-                        t.id,
-                        [t.position.x, t.position.y, t.position.z],
-                        t.is_seen(),
-                    )
+                .map(|t| TrackRecord {
+                    id: t.id,
+                    position: [t.position.x, t.position.y, t.position.z],
+                    seen: t.is_seen(),
                 })
                 .collect(),
             phase,
@@ -328,16 +386,26 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
     }
 }
 
+impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Chain for Intervention<P, T, D, F> {
+    fn reset(&mut self, subtasks: usize) {
+        Intervention::reset(self, subtasks);
+    }
+
+    fn subtask(&self) -> usize {
+        Intervention::subtask(self)
+    }
+
+    fn step(&mut self, input: &StepInput<'_>) -> (Action, StepRecord) {
+        Intervention::step(self, input)
+    }
+}
+
 fn kind(c: &Command) -> CommandKind {
     match c {
         Command::Passthrough(_) => CommandKind::Passthrough,
         Command::Filtered(_) => CommandKind::Filtered,
         Command::PushBack(_) => CommandKind::PushBack,
     }
-}
-
-fn stop_reason(e: &CbfError) -> String {
-    format!("filter: {e}; zero translation sent")
 }
 
 /// `u` scaled by one factor so every component lies in [−1, 1]; `u` itself (bit for bit) when it does.

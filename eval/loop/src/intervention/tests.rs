@@ -1,5 +1,6 @@
 #![allow(clippy::unwrap_used)]
 use super::*;
+use probeact_cbf::CbfError;
 use probeact_cbf::CbfConfig;
 use probeact_probe::FixedProbe;
 use proptest::prelude::*;
@@ -80,7 +81,9 @@ fn a_failing_filter_sends_zero_translation_and_keeps_rotation_and_gripper() {
         if rec.command == CommandKind::Stopped {
             assert_eq!(&out[..3], &[0.0, 0.0, 0.0]);
             assert_eq!(&out[3..], &a[3..]);
-            assert!(rec.error.as_deref().unwrap().contains("zero translation"));
+            let fault = rec.error.as_ref().unwrap();
+            assert_eq!(fault.stage, FaultStage::Filter);
+            assert!(fault.to_string().contains("zero translation"));
         }
         kinds.push(rec.command);
     }
@@ -147,7 +150,8 @@ fn a_probe_error_is_recorded_as_a_frame_without_detections() {
     });
     assert_eq!(out, a);
     assert!(rec.detections.is_empty());
-    assert!(rec.error.as_deref().unwrap().starts_with("probe:"));
+    assert_eq!(rec.error.as_ref().unwrap().stage, FaultStage::Probe);
+    assert!(rec.error.as_ref().unwrap().to_string().starts_with("probe:"));
 }
 
 #[test]
@@ -157,7 +161,7 @@ fn only_new_frames_feed_the_tracker() {
     let objects = [Point3::new(0.1, 0.0, 0.9), Point3::new(-0.1, 0.0, 0.9)];
     let (_, rec) = c.step(&input(Point3::new(0.0, 0.0, 1.1), &a, &objects));
     assert_eq!(rec.detections.len(), 2);
-    assert_eq!(rec.tracks.iter().filter(|t| t.2).count(), 2);
+    assert_eq!(rec.tracks.iter().filter(|t| t.seen).count(), 2);
     for _ in 0..10 {
         let (_, rec) = c.step(&StepInput {
             perception: Perception::None,

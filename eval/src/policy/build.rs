@@ -1,0 +1,189 @@
+//! The one place that makes a policy from the command line's choice: `--policy bc|expert|remote` with its
+//! options ([`PolicyArgs`], flattened into every command that runs a policy: `eval`, `demo`, `video`,
+//! `collect-probe-data`).
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use nalgebra::Vector3;
+
+use super::bc::BcPolicy;
+use super::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
+use super::remote::{RemoteVla, RemoteVlaConfig};
+use super::Policy;
+use crate::error::EvalError;
+
+/// The default camera resolution a remote policy gets (OpenVLA-OFT's `env_img_res`).
+pub const REMOTE_IMAGE_SIZE: u32 = 256;
+
+/// Which policy runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PolicyKind {
+    /// The built-in behaviour-cloned VLA (`--weights`).
+    Bc,
+    /// The scripted expert (privileged; no hidden states, so the chain needs `--oracle`).
+    Expert,
+    /// A VLA behind an OpenVLA-OFT deploy server (`--url`), e.g. `tools/openvla_oft_server/server.py`.
+    Remote,
+}
+
+/// The policy flags every command that runs episodes shares.
+#[derive(Debug, Clone, Args)]
+pub struct PolicyArgs {
+    /// The policy: `bc` (the built-in BcPolicy, `--weights`), `expert` (the scripted expert) or `remote` (an
+    /// OpenVLA-OFT deploy server at `--url`).
+    #[arg(long, value_enum, default_value = "bc")]
+    pub policy: PolicyKind,
+    /// BcPolicy weights (default: the command's own, the shipped weights where it has them).
+    #[arg(long)]
+    pub weights: Option<PathBuf>,
+    /// `remote`: the server's endpoint.
+    #[arg(long, default_value = "http://127.0.0.1:8777/act")]
+    pub url: String,
+    /// `remote`: seconds one request may take, reply included.
+    #[arg(long, default_value_t = 30.0)]
+    pub timeout: f64,
+    /// `remote`: retries of a transient fault (refused, reset, timeout, HTTP 5xx/408/429), with backoff.
+    #[arg(long, default_value_t = 3)]
+    pub retries: u32,
+    /// `remote`: the camera resolution rendered and sent, pixels (OpenVLA-OFT's LIBERO client: 256).
+    #[arg(long, default_value_t = REMOTE_IMAGE_SIZE)]
+    pub image_size: u32,
+    /// `remote`: the client's options as a TOML file (`RemoteVlaConfig`; camera names, chunk length,
+    /// rotation, backoff); `--url`, `--timeout` and `--retries` given on the command line override it.
+    #[arg(long)]
+    pub remote_config: Option<PathBuf>,
+    /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
+    pub expert_grasp_offset: Option<Vec<f64>>,
+}
+
+/// A policy made from [`PolicyArgs`].
+pub struct Built {
+    /// The policy.
+    pub policy: Box<dyn Policy>,
+    /// The image size its cameras must render at (BcPolicy's), when it has one.
+    pub image_size: Option<u32>,
+}
+
+fn cfg(field: &str, reason: impl Into<String>) -> EvalError {
+    EvalError::Config {
+        field: field.into(),
+        reason: reason.into(),
+    }
+}
+
+impl PolicyArgs {
+    /// `kind` with every other flag at its command-line default.
+    pub fn new(kind: PolicyKind) -> Self {
+        Self {
+            policy: kind,
+            weights: None,
+            url: RemoteVlaConfig::default().url,
+            timeout: RemoteVlaConfig::default().timeout_s,
+            retries: RemoteVlaConfig::default().max_retries,
+            image_size: REMOTE_IMAGE_SIZE,
+            remote_config: None,
+            expert_grasp_offset: None,
+        }
+    }
+
+    /// The weight file: `--weights`, else `default`.
+    ///
+    /// # Errors
+    /// [`EvalError::Config`] when neither names one.
+    pub fn weights_or(&self, default: Option<&Path>) -> Result<PathBuf, EvalError> {
+        self.weights
+            .clone()
+            .or_else(|| default.map(Path::to_path_buf))
+            .ok_or_else(|| cfg("--weights", "--policy bc needs a weight file"))
+    }
+
+    /// The remote client's options: `--remote-config` if given, then the flags.
+    ///
+    /// # Errors
+    /// The file's read or parse error, or an invalid value.
+    pub fn remote_config(&self) -> Result<RemoteVlaConfig, EvalError> {
+        let mut c = match &self.remote_config {
+            Some(p) => {
+                let text = std::fs::read_to_string(p).map_err(|source| EvalError::Io {
+                    path: p.clone(),
+                    source,
+                })?;
+                toml::from_str(&text).map_err(|e| EvalError::Format {
+                    path: p.clone(),
+                    reason: e.to_string(),
+                })?
+            }
+            None => RemoteVlaConfig::default(),
+        };
+        c.url.clone_from(&self.url);
+        c.timeout_s = self.timeout;
+        c.max_retries = self.retries;
+        c.validate()?;
+        Ok(c)
+    }
+
+    /// Makes the policy. `hidden_layers`: the BcPolicy layers whose hidden states it returns (`None`: its
+    /// default, all of them; `Some(vec![])`: none, e.g. under the oracle). `default_weights` is the command's
+    /// own default weight file.
+    ///
+    /// # Errors
+    /// A missing or malformed weight file, an invalid remote config or grasp offset.
+    pub fn build(
+        &self,
+        default_weights: Option<&Path>,
+        hidden_layers: Option<Vec<u32>>,
+    ) -> Result<Built, EvalError> {
+        Ok(match self.policy {
+            PolicyKind::Bc => {
+                let path = self.weights_or(default_weights)?;
+                if !path.exists() {
+                    return Err(cfg(
+                        "--weights",
+                        format!(
+                            "{} does not exist (a clean checkout ships eval/weights/bc_spatial.safetensors)",
+                            path.display()
+                        ),
+                    ));
+                }
+                let (mut p, _) = BcPolicy::load(&path, tch::Device::Cpu)?;
+                let size = p.config().image_size as u32;
+                if let Some(layers) = hidden_layers {
+                    p.set_hidden_layers(layers)?;
+                }
+                Built {
+                    policy: Box::new(p),
+                    image_size: Some(size),
+                }
+            }
+            PolicyKind::Expert => {
+                let mut c = ExpertConfig::default();
+                if let Some(v) = &self.expert_grasp_offset {
+                    let [x, y, z] = v.as_slice() else {
+                        return Err(cfg(
+                            "--expert-grasp-offset",
+                            format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
+                        ));
+                    };
+                    if !v.iter().all(|c| c.is_finite()) {
+                        return Err(cfg(
+                            "--expert-grasp-offset",
+                            format!("{v:?} is not finite"),
+                        ));
+                    }
+                    c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+                }
+                Built {
+                    policy: Box::new(ScriptedExpert::new(c)),
+                    image_size: None,
+                }
+            }
+            PolicyKind::Remote => Built {
+                policy: Box::new(RemoteVla::new(self.remote_config()?)?),
+                // OpenVLA-OFT's LIBERO client renders at 256 (`env_img_res`); the server resizes.
+                image_size: Some(self.image_size),
+            },
+        })
+    }
+}
