@@ -5,8 +5,8 @@
 //! `cargo bench -p probeact-eval --bench bc_act -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Tokenizer};
 use probeact_eval::libero::observation;
+use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Tokenizer};
 use probeact_eval::policy::Policy;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;

@@ -101,7 +101,11 @@ impl Environment for ToyRobot {
         if closing {
             let between = (self.ee - self.cube).norm() < 0.02;
             self.held |= between;
-            self.width = if self.held { 0.04 } else { (self.width - 0.02).max(0.0) };
+            self.width = if self.held {
+                0.04
+            } else {
+                (self.width - 0.02).max(0.0)
+            };
         } else {
             self.held = false;
             self.width = (self.width + 0.02).min(0.08);

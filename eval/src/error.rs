@@ -51,8 +51,18 @@ pub enum EvalError {
         what: String,
         /// The required shape.
         expected: String,
-        /// The shape found.
-        got: String,
+        /// What was found.
+        got: Found,
+    },
+    /// A worker thread of [`run_pool`](crate::benchmark::run_pool) could not build its state (its
+    /// environment, policy or output file), so it ran no jobs.
+    #[error("worker {index} could not start: {source}")]
+    Worker {
+        /// The worker, counted from 0 in the order the pool started them.
+        index: usize,
+        /// Why its setup failed.
+        #[source]
+        source: Box<EvalError>,
     },
     /// A configuration value is out of range.
     #[error("invalid config `{field}`: {reason}")]
@@ -98,6 +108,67 @@ pub enum EvalError {
     },
 }
 
+/// What [`EvalError::Shape`] found where it expected something else.
+#[derive(Debug, Clone, PartialEq, Eq)]
+#[non_exhaustive]
+pub enum Found {
+    /// Nothing: the input is absent (a weight or optimiser moment not in the file).
+    Missing,
+    /// A count of whatever `expected` counts (values, bytes, frames).
+    Count(usize),
+    /// A tensor's dimensions.
+    Dims(Vec<i64>),
+    /// Several tensors' dimensions, in the order `expected` names them.
+    DimsEach(Vec<Vec<i64>>),
+    /// An image's size in pixels, with the bytes it carries when those are what is wrong.
+    Image {
+        /// Width in pixels.
+        width: usize,
+        /// Height in pixels.
+        height: usize,
+        /// Bytes of pixel data, when checked.
+        bytes: Option<usize>,
+    },
+    /// A tokenizer's embedding rows and words per instruction.
+    Tokenizer {
+        /// Embedding table rows.
+        rows: usize,
+        /// Words per instruction.
+        words: usize,
+    },
+}
+
+impl std::fmt::Display for Found {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Found::Missing => f.write_str("nothing"),
+            Found::Count(n) => write!(f, "{n}"),
+            Found::Dims(d) => write!(f, "{d:?}"),
+            Found::DimsEach(ds) => {
+                for (i, d) in ds.iter().enumerate() {
+                    if i > 0 {
+                        f.write_str(" and ")?;
+                    }
+                    write!(f, "{d:?}")?;
+                }
+                Ok(())
+            }
+            Found::Image {
+                width,
+                height,
+                bytes,
+            } => {
+                write!(f, "{width}×{height}")?;
+                match bytes {
+                    Some(b) => write!(f, " with {b} bytes"),
+                    None => Ok(()),
+                }
+            }
+            Found::Tokenizer { rows, words } => write!(f, "{rows} rows and {words} words"),
+        }
+    }
+}
+
 /// The crate's result type.
 pub type Result<T, E = EvalError> = std::result::Result<T, E>;
 
@@ -107,6 +178,14 @@ impl EvalError {
     pub fn into_policy_error(self, policy: &'static str) -> LoopError {
         match self {
             EvalError::Loop(e) => e,
+            EvalError::NonFinite { what, index } => LoopError::NonFinite { what, index },
+            EvalError::MissingInput { policy, what } => LoopError::MissingInput {
+                policy,
+                what: what.to_string(),
+            },
+            EvalError::Unsupported { policy, what } => LoopError::Unsupported { policy, what },
+            EvalError::Config { field, reason } => LoopError::Config { field, reason },
+            EvalError::Hidden(e) => LoopError::Hidden(e),
             other => LoopError::Backend {
                 policy,
                 source: Box::new(other),
@@ -117,5 +196,69 @@ impl EvalError {
 
 /// `Err(NonFinite)` naming the first non-finite value of `values`.
 pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<()> {
-    probeact_loop::check_finite(what, values).map_err(EvalError::from)
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(index) => Err(EvalError::NonFinite {
+            what: what.to_string(),
+            index,
+        }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_shape_error_says_what_it_found() {
+        let shape = |got| {
+            EvalError::Shape {
+                what: "w".into(),
+                expected: "e".into(),
+                got,
+            }
+            .to_string()
+        };
+        assert_eq!(
+            shape(Found::Missing),
+            "shape mismatch in w: expected e, got nothing"
+        );
+        assert_eq!(
+            shape(Found::Count(3)),
+            "shape mismatch in w: expected e, got 3"
+        );
+        assert_eq!(
+            shape(Found::Dims(vec![2, 3])),
+            "shape mismatch in w: expected e, got [2, 3]"
+        );
+        assert_eq!(
+            shape(Found::DimsEach(vec![vec![1, 16], vec![1, 8]])),
+            "shape mismatch in w: expected e, got [1, 16] and [1, 8]"
+        );
+        let image = |bytes| Found::Image {
+            width: 4,
+            height: 2,
+            bytes,
+        };
+        assert_eq!(image(None).to_string(), "4×2");
+        assert_eq!(image(Some(20)).to_string(), "4×2 with 20 bytes");
+        assert_eq!(
+            Found::Tokenizer { rows: 9, words: 4 }.to_string(),
+            "9 rows and 4 words"
+        );
+    }
+
+    #[test]
+    fn a_worker_error_names_the_worker_and_keeps_the_cause() {
+        let e = EvalError::Worker {
+            index: 2,
+            source: Box::new(EvalError::Unsupported {
+                policy: "P",
+                what: "x".into(),
+            }),
+        };
+        assert_eq!(e.to_string(), "worker 2 could not start: P cannot do x");
+        let cause = std::error::Error::source(&e).map(ToString::to_string);
+        assert_eq!(cause.as_deref(), Some("P cannot do x"));
+    }
 }

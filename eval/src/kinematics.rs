@@ -13,7 +13,7 @@
 //! `panda_hand_tcp` at 0.1034 m. With this alignment the two agree to floating-point precision
 //! (`tests/kinematics_panda.rs`).
 
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
 
@@ -261,7 +261,7 @@ impl UrdfKinematics {
             return Err(EvalError::Shape {
                 what: "joint positions".into(),
                 expected: format!("{n} values ({})", self.joint_names().join(", ")),
-                got: q.len().to_string(),
+                got: Found::Count(q.len()),
             });
         }
         crate::error::check_finite("joint positions", q)?;

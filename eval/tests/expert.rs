@@ -5,9 +5,9 @@
 
 use nalgebra::Vector3;
 use probeact_eval::episode::{episode_seed, run_episode, EpisodeConfig};
+use probeact_eval::libero::observation;
 use probeact_eval::policy::expert::{ExpertConfig, ExpertFault, Phase, ScriptedExpert};
 use probeact_eval::policy::ConstantPolicy;
-use probeact_eval::libero::observation;
 use probeact_eval::policy::Policy;
 use probeact_eval::PolicyError;
 use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};

@@ -9,6 +9,7 @@ use probeact_eval::cli::probe_data::{self, CollectProbeDataArgs};
 use probeact_eval::cli::train_probe::{self, TrainProbeArgs};
 use probeact_eval::policy::bc::file::WeightDtype;
 use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Tokenizer};
+use probeact_eval::policy::build::{PolicyArgs, PolicyKind};
 use probeact_probe::{Dataset, Pooling, TrainedProbe};
 
 fn tiny_weights(path: &std::path::Path) {
@@ -68,7 +69,12 @@ fn collect_then_train_then_sweep() {
 
     let data = dir.join("data");
     let collect = CollectProbeDataArgs {
-        weights: weights.clone(),
+        policy: PolicyArgs {
+            weights: Some(weights.clone()),
+            ..PolicyArgs::new(PolicyKind::Bc)
+        },
+        hidden_dim: 4096,
+        hidden_grid: 4,
         suite: "libero_spatial".into(),
         tasks: "0".parse().unwrap(),
         inits: "0,1".parse().unwrap(),
@@ -103,7 +109,7 @@ fn collect_then_train_then_sweep() {
     assert_eq!(meta["split"], "probe-train");
     assert_eq!(meta["base_seed"], probe_data::DEFAULT_SEED);
     let (sha, _) = probeact_eval::cli::train_policy::sha256_file(&weights).unwrap();
-    assert_eq!(meta["weights_sha256"], sha);
+    assert_eq!(meta["policy"]["weights_sha256"], sha);
     assert_eq!(meta["summary"]["episodes"].as_array().unwrap().len(), 2);
 
     let ds = Dataset::open(&train_probe::dataset_files(&data).unwrap()).unwrap();

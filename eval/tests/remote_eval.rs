@@ -106,7 +106,10 @@ fn eval(manifest: &Path, out: &Path, policy: &[&str]) {
         .arg(out)
         .status()
         .unwrap();
-    assert!(status.success(), "probeact eval {policy:?} failed: {status}");
+    assert!(
+        status.success(),
+        "probeact eval {policy:?} failed: {status}"
+    );
 }
 
 fn records(path: &Path) -> Vec<EpisodeRecord> {
@@ -141,7 +144,11 @@ fn a_paired_episode_through_a_stand_in_server_gives_the_in_process_records() {
     let server = StandInServer::start(move |req| answer(&policy, req)).unwrap();
 
     let local = tmp("local.jsonl");
-    eval(&manifest, &local, &["--policy", "bc", "--weights", SHIPPED_WEIGHTS]);
+    eval(
+        &manifest,
+        &local,
+        &["--policy", "bc", "--weights", SHIPPED_WEIGHTS],
+    );
     let remote = tmp("remote.jsonl");
     eval(
         &manifest,
@@ -160,6 +167,9 @@ fn a_paired_episode_through_a_stand_in_server_gives_the_in_process_records() {
     let (a, b) = (records(&local), records(&remote));
     assert_eq!(a.len(), 2, "both arms in process");
     assert!(a.iter().all(|r| r.error.is_none()), "{a:?}");
-    assert_eq!(a, b, "the remote run's records differ from the in-process run's");
+    assert_eq!(
+        a, b,
+        "the remote run's records differ from the in-process run's"
+    );
     let _ = std::fs::remove_dir_all(local.parent().unwrap());
 }

@@ -6,9 +6,9 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use probeact_eval::cli::train_policy::sha256_file;
+use probeact_eval::libero::observation;
 use probeact_eval::policy::bc::file::WeightDtype;
 use probeact_eval::policy::bc::{BcConfig, BcPolicy};
-use probeact_eval::libero::observation;
 use probeact_eval::policy::Policy;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;

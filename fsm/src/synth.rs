@@ -210,7 +210,7 @@ impl Script {
             .iter()
             .map(|f| Frame {
                 ee: f.ee + rng.vec(noise.ee),
-                q: f.q + rng.next() * noise.q,
+                q: f.q + rng.sample() * noise.q,
                 objects: f
                     .objects
                     .iter()
@@ -246,14 +246,14 @@ impl Gauss {
     }
 
     /// The next standard normal sample.
-    pub fn next(&mut self) -> f64 {
+    pub fn sample(&mut self) -> f64 {
         let (u, v) = (self.uniform(), self.uniform());
         (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
     }
 
     /// Three independent samples scaled by `sigma`.
     pub fn vec(&mut self, sigma: f64) -> Vector3<f64> {
-        Vector3::new(self.next(), self.next(), self.next()) * sigma
+        Vector3::new(self.sample(), self.sample(), self.sample()) * sigma
     }
 }
 

@@ -1,18 +1,19 @@
-//! One whole intervention step, `ProbeAct::step`: tracker update with K = 4 detections, fsm observe, the
-//! escalation's ρ_clear check and `apply` with 4 active zones, through `QpFilter` (Clarabel) and through
-//! `ClosedForm`; and the same step with no zone (the filter bypassed, the common case in an episode).
+//! One whole intervention step of the real chain, `probeact_loop::Intervention::step` (as
+//! `probeact_tests::chain::ProbeAct`): tracker update with K = 4 detections, fsm observe, the escalation's
+//! ρ_clear check and `apply` with 4 active zones, through `QpFilter` (Clarabel) and through `ClosedForm`; and
+//! the same step with no zone (the filter bypassed, the common case in an episode).
 //!
 //! The scene: four cans 0.15 m apart on a row, jittered ±5 mm and shuffled every frame (64 frames cycled);
 //! the end effector 0.3 m from every can (so the fsm stays in Pre-grasp) descends at one action unit onto a
 //! ring of four 5 cm zones whose CBF constraints it all violates, so every QP step calls Clarabel. The step
-//! also builds the test log's two small vectors (zones, seen tracks).
+//! also builds its `StepRecord` (detections, tracks, zones) and the test tracker's list of matches.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use nalgebra::{Point3, Vector3};
-use probeact_cbf::{ClosedForm, Command, QpFilter, SafetyFilter};
+use probeact_cbf::{ClosedForm, QpFilter, SafetyFilter};
 use probeact_fsm::Phase;
-use probeact_tests::chain::{Gate, ProbeAct, StepInput};
-use probeact_tests::world::Action;
+use probeact_loop::intervention::{CommandKind, Gate, Perception, StepInput};
+use probeact_tests::chain::{probeact, ProbeAct};
 use std::hint::black_box;
 
 const FRAMES: usize = 64;
@@ -51,7 +52,7 @@ const EE: Point3<f64> = Point3::new(0.0, 0.0, 1.02);
 
 /// A chain with `zones` zones on a ring 10 cm below the end effector and no push-back running.
 fn chain<F: SafetyFilter>(filter: F, zones: usize) -> ProbeAct<F> {
-    let mut c = ProbeAct::new(filter, Gate::UntilClose);
+    let mut c = probeact(filter, Gate::UntilClose);
     if zones > 0 {
         // A first failure only pushes back; every repeat within 5 cm adds a zone at its own point.
         let ring = |k: usize| {
@@ -74,33 +75,33 @@ fn chain<F: SafetyFilter>(filter: F, zones: usize) -> ProbeAct<F> {
 /// Checks once, untimed, that the scene exercises what the bench claims: `zones` zones, Pre-grasp, and the
 /// filter actually correcting the action when there are zones.
 fn check<F: SafetyFilter>(c: &mut ProbeAct<F>, input: &StepInput<'_>, zones: usize) {
-    let out = match c.step(input) {
-        Ok(out) => out,
-        Err(e) => panic!("bench scene errs: {e}"),
-    };
+    let (_, out) = c.step(input);
+    if let Some(e) = out.error {
+        panic!("bench scene errs: {e}");
+    }
     assert_eq!(out.zones.len(), zones);
     assert_eq!(out.phase, Phase::PreGrasp);
-    assert_eq!(out.seen.len(), 4);
+    assert_eq!(out.tracks.iter().filter(|t| t.seen).count(), 4);
     match out.command {
-        Command::Filtered(u) => assert!(zones > 0 && u != input.action.translation),
-        Command::Passthrough(_) => assert_eq!(zones, 0),
-        Command::PushBack(_) => panic!("a push-back is running"),
+        CommandKind::Filtered => assert!(zones > 0 && out.correction > 0.0),
+        CommandKind::Passthrough => assert_eq!(zones, 0),
+        CommandKind::PushBack => panic!("a push-back is running"),
+        CommandKind::Stopped => panic!("the filter failed"),
     }
 }
 
 fn bench(c: &mut Criterion) {
     let frames = frames();
+    // Straight down at one action unit, gripper open.
+    let action = [0.0, 0.0, -1.0, 0.0, 0.0, 0.0, -1.0];
     let input = |i: usize| StepInput {
         ee: EE,
-        width: 0.08,
-        detections: &frames[i % FRAMES],
+        gripper_width: 0.08,
+        action: &action,
+        perception: Perception::Detections(&frames[i % FRAMES]),
         place_target: Some(Point3::new(-0.3, 0.3, 0.92)),
         // The true target far from the end effector, so ρ_clear never flushes the zones.
         true_target: Some(Point3::new(0.30, 0.0, 0.92)),
-        action: Action {
-            translation: Vector3::new(0.0, 0.0, -1.0),
-            close: false,
-        },
     };
     let (Ok(qp_a), Ok(qp_b), Ok(cf)) = (
         QpFilter::new(GAMMA),
@@ -121,19 +122,19 @@ fn bench(c: &mut Criterion) {
     group.bench_function("qp/4_zones", |b| {
         b.iter(|| {
             i += 1;
-            black_box(qp4.step(black_box(&input(i))).is_ok())
+            black_box(qp4.step(black_box(&input(i))))
         })
     });
     group.bench_function("closed_form/4_zones", |b| {
         b.iter(|| {
             i += 1;
-            black_box(cf4.step(black_box(&input(i))).is_ok())
+            black_box(cf4.step(black_box(&input(i))))
         })
     });
     group.bench_function("no_zone", |b| {
         b.iter(|| {
             i += 1;
-            black_box(none.step(black_box(&input(i))).is_ok())
+            black_box(none.step(black_box(&input(i))))
         })
     });
     group.finish();

@@ -1,175 +1,111 @@
-//! [`ProbeAct`]: the whole intervention chain of one control step, wired from the four method crates the
-//! way DESIGN.md's data flow draws it, and [`run`], a closed loop of it with the stand-in world and policy.
+//! The real ProbeAct chain, [`probeact_loop::Intervention`], in a closed loop with the stand-in world and
+//! policy: [`ProbeAct`] (the chain with the components these tests use), [`run`] (the loop) and its per-step
+//! log.
 //!
-//! One step: probe detections → [`HungarianTracker`] → [`KinematicFsm`] (objects: only tracks seen this
-//! frame) → [`Escalation`] (`record_failure` on a failure event, the §3.5 protocol on Placed, `on_ee` with the
-//! true target, then `apply`) → the translational action, scaled into the [−1, 1] box as a whole when the
-//! filter pushed a component past it (the cbf crate's caveat 1: per-component clipping could undo the
-//! correction, one common factor keeps the CBF condition).
+//! One step is [`Intervention::step`], unchanged: detections → tracker → state machine (only tracks seen this
+//! frame) → escalation (`record_failure` on a failure event, the §3.5 protocol on Placed, `on_ee` with the
+//! true target) → [`Gate`] → filter → the translational action, scaled into the [−1, 1] box as a whole when
+//! the filter or a push-back chose it (a passthrough is the policy's own, bit for bit). The stand-in probe
+//! ([`crate::world::Probe`]) reports positions, so they reach the chain as [`Perception::Detections`] and the
+//! chain's own probe ([`FixedProbe`]) is never asked. The stand-in's gripper maps to LIBERO's last action
+//! component (+1 close, −1 open), rotation is zero.
+//!
+//! What the tests read that [`StepRecord`] does not hold: which detection each seen track was matched to
+//! (the world object behind a track id, even on the Placed step whose tracker reset empties the record's
+//! tracks), kept by [`SeenTracker`], a pass-through wrapper of the tracker.
 
 use nalgebra::{Point3, Vector3};
-use probeact_cbf::{CbfError, Command, Escalation, Response, SafetyFilter, Zone};
-use probeact_fsm::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs, Phase};
-use probeact_tracker::{HungarianTracker, Tracker};
+use probeact_cbf::{Escalation, SafetyFilter};
+use probeact_fsm::{Event, KinematicFsm};
+use probeact_loop::intervention::{CommandKind, Perception, StepFault, StepInput, StepRecord};
+use probeact_loop::Intervention;
+use probeact_probe::FixedProbe;
+use probeact_tracker::{HungarianTracker, Track, Tracker};
+
+/// When the filter may act: the loop crate's own gate (re-exported for the tests' convenience).
+pub use probeact_loop::intervention::Gate;
 
 use crate::policy::{PhantomPolicy, Subtask};
 use crate::world::{Action, Probe, World};
 
-/// When the CBF filter may act (the `phase_is_pre_grasp` argument of [`Escalation::apply`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Gate {
-    /// The paper's rule read literally: only while the state machine is in Pre-grasp.
-    Phase,
-    /// Pre-grasp, or Grasping while the policy still commands the gripper open: the filter stops only where
-    /// physical interaction begins (the fingers closing). With the fsm's ρ_enter = 0.10 m, Grasping starts
-    /// up to 10 cm from the object, which covers most of a zone around a phantom-grasp point a few cm away;
-    /// `tests/phantom_grasp.rs` shows what the literal gate does there.
-    UntilClose,
+/// The chain these tests drive: no probe of its own (detections come in directly), the Hungarian tracker
+/// behind [`SeenTracker`], the kinematic state machine and any CBF filter.
+pub type ProbeAct<F> = Intervention<FixedProbe, SeenTracker<HungarianTracker>, KinematicFsm, F>;
+
+/// [`ProbeAct`] with every method crate's default configuration (tracker, state machine, escalation).
+pub fn probeact<F: SafetyFilter>(filter: F, gate: Gate) -> ProbeAct<F> {
+    with_tracker(HungarianTracker::default(), filter, gate)
 }
 
-/// The method crates with their defaults, plus the §3.5 blacklist.
+/// [`ProbeAct`] with this tracker and the other crates' defaults.
+pub fn with_tracker<F: SafetyFilter>(
+    tracker: HungarianTracker,
+    filter: F,
+    gate: Gate,
+) -> ProbeAct<F> {
+    Intervention::new(
+        FixedProbe::default(),
+        SeenTracker::new(tracker),
+        KinematicFsm::default(),
+        Escalation::default(),
+        filter,
+        gate,
+        1, // `run` resets the chain to the scene's subtask count
+    )
+}
+
+/// A tracker that passes every call through to `inner` and keeps, from the last
+/// [`update`](Tracker::update), the (track id, detection index) of every track seen in that frame. A
+/// [`reset`](Tracker::reset) forgets the tracks but not that list: the chain resets the tracker on Placed
+/// after the update of the same step, and the log still wants that frame's matches.
 #[derive(Debug, Clone)]
-pub struct ProbeAct<F> {
-    /// Identity tracking (§3.2).
-    pub tracker: HungarianTracker,
-    /// Failure and placement detection (§3.3).
-    pub fsm: KinematicFsm,
-    /// Push-back, zones and flushes (§3.4).
-    pub escalation: Escalation,
-    /// The CBF filter the escalation applies.
-    pub filter: F,
-    /// When the filter may act.
-    pub gate: Gate,
-    /// Tracker ids of placed objects (§3.5 (a)).
-    pub blacklist: Vec<u64>,
-    objects: Vec<ObjectObs>,
+pub struct SeenTracker<T> {
+    /// The tracker itself.
+    pub inner: T,
+    seen: Vec<(u64, usize)>,
 }
 
-/// What one step of the chain reads.
-#[derive(Debug, Clone, Copy)]
-pub struct StepInput<'a> {
-    /// End-effector position, metres.
-    pub ee: Point3<f64>,
-    /// Gripper width, metres.
-    pub width: f64,
-    /// This frame's probe detections, metres, in any order.
-    pub detections: &'a [Point3<f64>],
-    /// The current subtask's placement target, when known.
-    pub place_target: Option<Point3<f64>>,
-    /// The current subtask's true grasp target, for the ρ_clear flush.
-    pub true_target: Option<Point3<f64>>,
-    /// The policy's action this step.
-    pub action: Action,
-}
-
-/// What one step of the chain did.
-#[derive(Debug, Clone, PartialEq)]
-pub struct StepOutput {
-    /// The state machine's event this frame.
-    pub event: Option<Event>,
-    /// The escalation's answer to a failure event.
-    pub response: Option<Response>,
-    /// Whether `on_ee` flushed zones or failure memory (ρ_clear).
-    pub flushed: bool,
-    /// The state machine's phase after this frame.
-    pub phase: Phase,
-    /// The state machine's target after this frame.
-    pub target: Option<u64>,
-    /// The gate's verdict this step.
-    pub gate_on: bool,
-    /// Zones in force when `apply` ran.
-    pub zones: Vec<Zone>,
-    /// What `apply` chose.
-    pub command: Command,
-    /// The translation sent to the world, action units.
-    pub sent: Vector3<f64>,
-    /// (track id, detection index) of every track seen this frame.
-    pub seen: Vec<(u64, usize)>,
-}
-
-impl<F: SafetyFilter> ProbeAct<F> {
-    /// The chain with every crate's default configuration.
-    pub fn new(filter: F, gate: Gate) -> Self {
+impl<T> SeenTracker<T> {
+    /// Wraps `inner`.
+    pub fn new(inner: T) -> Self {
         Self {
-            tracker: HungarianTracker::default(),
-            fsm: KinematicFsm::default(),
-            escalation: Escalation::default(),
-            filter,
-            gate,
-            blacklist: Vec::new(),
-            objects: Vec::new(),
+            inner,
+            seen: Vec::new(),
         }
     }
 
-    /// One control step. On `Err` nothing may be sent (the cbf crate's rule).
-    pub fn step(&mut self, input: &StepInput<'_>) -> Result<StepOutput, CbfError> {
-        let tracks = self.tracker.update(input.detections);
-        self.objects.clear();
-        let mut seen = Vec::with_capacity(tracks.len());
-        for t in tracks {
-            if let (true, Some(d)) = (t.is_seen(), t.detection) {
-                self.objects.push(ObjectObs {
-                    id: t.id,
-                    position: t.position,
-                });
-                seen.push((t.id, d));
-            }
-        }
-        let event = self.fsm.observe(&KinematicObs {
-            ee: input.ee,
-            gripper_width: input.width,
-            objects: &self.objects,
-            place_target: input.place_target,
-        });
-        let mut response = None;
-        if let Some(at) = event.and_then(|e| e.failure_location()) {
-            response = Some(self.escalation.record_failure(at)?);
-        }
-        if let Some(Event::Placed { target_id, .. }) = event {
-            // §3.5: blacklist the placed object, reset the tracker, clear every zone.
-            self.blacklist.push(target_id);
-            self.fsm.set_blacklist(self.blacklist.iter().copied());
-            self.tracker.reset();
-            self.escalation.on_placed();
-        }
-        let flushed = self.escalation.on_ee(&input.ee, input.true_target)?;
-        let phase = self.fsm.phase();
-        let gate_on = match self.gate {
-            Gate::Phase => phase == Phase::PreGrasp,
-            Gate::UntilClose => {
-                phase == Phase::PreGrasp || (phase == Phase::Grasping && !input.action.close)
-            }
-        };
-        let zones = self.escalation.zones().to_vec();
-        let command = self.escalation.apply(
-            &mut self.filter,
-            &input.ee,
-            &input.action.translation,
-            gate_on,
-        )?;
-        Ok(StepOutput {
-            event,
-            response,
-            flushed,
-            phase,
-            target: self.fsm.target(),
-            gate_on,
-            zones,
-            command,
-            sent: into_box(command.translation()),
-            seen,
-        })
+    /// (track id, detection index) of every track matched in the last update, sorted by id.
+    pub fn seen(&self) -> &[(u64, usize)] {
+        &self.seen
     }
 }
 
-/// `u` scaled by one factor so every component lies in [−1, 1]; `u` itself (bit for bit) when it does.
-pub fn into_box(u: Vector3<f64>) -> Vector3<f64> {
-    let m = u.amax();
-    if m > 1.0 {
-        u / m
-    } else {
-        u
+impl<T: Tracker> Tracker for SeenTracker<T> {
+    fn update(&mut self, detections: &[Point3<f64>]) -> &[Track] {
+        let tracks = self.inner.update(detections);
+        self.seen.clear();
+        self.seen.extend(
+            tracks
+                .iter()
+                .filter(|t| t.is_seen())
+                .filter_map(|t| Some((t.id, t.detection?))),
+        );
+        tracks
     }
+
+    fn tracks(&self) -> &[Track] {
+        self.inner.tracks()
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+}
+
+/// The stand-in action as LIBERO's 7-D one: translation, zero rotation, gripper +1 close / −1 open.
+pub fn to_libero(a: &Action) -> probeact_loop::Action {
+    let (t, gripper) = (a.translation, if a.close { 1.0 } else { -1.0 });
+    [t.x, t.y, t.z, 0.0, 0.0, 0.0, gripper]
 }
 
 /// A stand-in task: the world, the policy's subtasks, the probe's seed.
@@ -194,12 +130,12 @@ pub struct StepLog {
     pub width: f64,
     /// The policy's action.
     pub policy: Action,
-    /// The translation actually sent.
+    /// The translation actually sent (the chain's executed action, or the policy's without a chain).
     pub sent: Vector3<f64>,
     /// The chain's subtask pointer after this step (advanced on Placed).
     pub subtask: usize,
-    /// The chain's step, when it ran.
-    pub chain: Option<StepOutput>,
+    /// The chain's record of the step, when it ran.
+    pub chain: Option<StepRecord>,
     /// (track id, world object index) for every track seen this frame.
     pub seen_objects: Vec<(u64, usize)>,
     /// World object positions after the step.
@@ -227,13 +163,27 @@ impl Episode {
             .collect()
     }
 
-    /// Every escalation response, with its step index.
-    pub fn responses(&self) -> Vec<(usize, Response)> {
+    /// Every escalation response to a failure, with its step index: `true` when it added a zone (a repeat),
+    /// `false` when it only started a push-back ([`StepRecord::zone_added`]).
+    pub fn responses(&self) -> Vec<(usize, bool)> {
         self.steps
             .iter()
             .enumerate()
-            .filter_map(|(i, s)| s.chain.as_ref()?.response.map(|r| (i, r)))
+            .filter_map(|(i, s)| s.chain.as_ref()?.zone_added.map(|z| (i, z)))
             .collect()
+    }
+
+    /// Consecutive push-back steps from step `from` on (0 when step `from` is not one).
+    pub fn push_back_run(&self, from: usize) -> usize {
+        self.steps
+            .iter()
+            .skip(from)
+            .take_while(|s| {
+                s.chain
+                    .as_ref()
+                    .is_some_and(|c| c.command == CommandKind::PushBack)
+            })
+            .count()
     }
 
     /// The end-effector and gripper-width trajectory, for bitwise comparison.
@@ -242,55 +192,63 @@ impl Episode {
     }
 }
 
-/// Runs the scene for at most `budget` steps (or until the policy is done), with the chain when given,
-/// otherwise with the policy's actions sent untouched.
+/// Runs the scene for at most `budget` steps (or until the policy is done), with the chain when given
+/// (first reset to the scene's subtask count), otherwise with the policy's actions sent untouched.
+///
+/// # Errors
+/// The first [`StepFault`] the chain recorded (the chain itself carries on with a safe action; these tests
+/// want none at all). The run stops there.
 pub fn run<F: SafetyFilter>(
     scene: &Scene,
     mut chain: Option<&mut ProbeAct<F>>,
     budget: usize,
-) -> Result<Episode, CbfError> {
+) -> Result<Episode, StepFault> {
     let mut world = scene.world.clone();
     let mut policy = PhantomPolicy::new(&world, scene.subtasks.clone());
     let mut probe = Probe::new(scene.seed);
     let mut detections = Vec::new();
     let mut points = Vec::new();
-    let mut subtask = 0;
+    if let Some(c) = chain.as_deref_mut() {
+        c.reset(scene.subtasks.len());
+    }
     let mut steps = Vec::with_capacity(budget);
     while steps.len() < budget && !policy.is_done() {
         let action = policy.act(&world);
         probe.detect(&world, &mut detections);
-        let (sent, out) = match chain.as_deref_mut() {
-            None => (action.translation, None),
+        let (sent, close, subtask, record, seen_objects) = match chain.as_deref_mut() {
+            None => (action.translation, action.close, 0, None, Vec::new()),
             Some(c) => {
                 points.clear();
                 points.extend(detections.iter().map(|d| d.1));
-                let task = scene.subtasks.get(subtask);
-                let out = c.step(&StepInput {
+                let task = scene.subtasks.get(c.subtask());
+                let proposed = to_libero(&action);
+                let (executed, record) = c.step(&StepInput {
                     ee: world.ee,
-                    width: world.width,
-                    detections: &points,
+                    gripper_width: world.width,
+                    action: &proposed,
+                    perception: Perception::Detections(&points),
                     place_target: task.map(|t| t.place),
                     true_target: task
                         .and_then(|t| world.objects.get(t.object))
                         .map(|o| o.position),
-                    action,
-                })?;
-                if matches!(out.event, Some(Event::Placed { .. })) {
-                    subtask += 1;
+                });
+                if let Some(e) = record.error {
+                    return Err(e);
                 }
-                (out.sent, Some(out))
+                let seen = c
+                    .tracker
+                    .seen()
+                    .iter()
+                    .map(|&(id, d)| (id, detections[d].0))
+                    .collect();
+                let sent = Vector3::new(executed[0], executed[1], executed[2]);
+                (sent, executed[6] > 0.0, c.subtask(), Some(record), seen)
             }
         };
-        let seen_objects = out.as_ref().map_or(Vec::new(), |o| {
-            o.seen
-                .iter()
-                .map(|&(id, d)| (id, detections[d].0))
-                .collect()
-        });
         let (ee, width) = (world.ee, world.width);
         world.step(&Action {
             translation: sent,
-            close: action.close,
+            close,
         });
         steps.push(StepLog {
             ee,
@@ -299,7 +257,7 @@ pub fn run<F: SafetyFilter>(
             policy: action,
             sent,
             subtask,
-            chain: out,
+            chain: record,
             seen_objects,
             objects_after: world.objects.iter().map(|o| o.position).collect(),
         });

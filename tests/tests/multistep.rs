@@ -1,16 +1,17 @@
 //! §3.5 multi-step support through the whole chain: taskparse's plan for a two-object instruction drives two
-//! consecutive pick-place subtasks in the stand-in world. After each Placed the loop blacklists the placed
-//! object in the fsm, resets the tracker and flushes the escalation (`ProbeAct::step`); the second pick must
-//! go for the other object, never back to the one already in the basket.
+//! consecutive pick-place subtasks in the stand-in world. After each Placed the chain blacklists the placed
+//! object in the fsm, resets the tracker and flushes the escalation (`probeact_loop::Intervention::step`); the
+//! second pick must go for the other object, never back to the one already in the basket.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::collections::HashMap;
 
 use nalgebra::{Point3, Vector3};
-use probeact_cbf::{Command, QpFilter};
+use probeact_cbf::QpFilter;
 use probeact_fsm::Event;
+use probeact_loop::intervention::{CommandKind, Gate};
 use probeact_taskparse::{parse, Relation, Step};
-use probeact_tests::chain::{run, Episode, Gate, ProbeAct, Scene};
+use probeact_tests::chain::{probeact, run, Episode, ProbeAct, Scene};
 use probeact_tests::policy::Subtask;
 use probeact_tests::scenes::{CAN_WIDTH, CAN_Z, START};
 use probeact_tests::world::{Object, World};
@@ -68,7 +69,7 @@ fn scene(seed: u64) -> (Scene, Point3<f64>) {
 
 fn run_plan(seed: u64) -> (Episode, ProbeAct<QpFilter>) {
     let (scene, _) = scene(seed);
-    let mut chain = ProbeAct::new(QpFilter::new(10.0).unwrap(), Gate::UntilClose);
+    let mut chain = probeact(QpFilter::new(10.0).unwrap(), Gate::UntilClose);
     let ep = run(&scene, Some(&mut chain), BUDGET).unwrap();
     (ep, chain)
 }
@@ -131,8 +132,17 @@ fn both_cans_end_in_the_basket_one_after_the_other() {
             );
             assert!((o.position - basket).xy().norm() <= 0.05, "seed {seed}");
         }
-        assert_eq!(chain.blacklist.len(), 2);
-        assert_eq!(chain.fsm.blacklist(), chain.blacklist.as_slice());
+        // The chain's own blacklist is private: the fsm's must hold exactly the two placed track ids.
+        let placed_ids: Vec<u64> = ep
+            .events()
+            .iter()
+            .filter_map(|(_, e)| match e {
+                Event::Placed { target_id, .. } => Some(*target_id),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(placed_ids.len(), 2);
+        assert_eq!(chain.detector.blacklist(), placed_ids.as_slice());
     }
 }
 
@@ -171,7 +181,7 @@ fn after_placed_the_tracker_is_reset_and_the_zones_are_gone() {
             );
             assert!(!matches!(
                 c.command,
-                Command::Filtered(_) | Command::PushBack(_)
+                CommandKind::Filtered | CommandKind::PushBack
             ));
             assert_eq!(s.sent, s.policy.translation);
         }

@@ -4,9 +4,10 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::Point3;
-use probeact_cbf::{CbfConfig, CbfError, ClosedForm, Command, QpFilter, Response, SafetyFilter};
+use probeact_cbf::{CbfConfig, CbfError, ClosedForm, QpFilter, SafetyFilter};
 use probeact_fsm::{Event, Phase};
-use probeact_tests::chain::{run, Episode, Gate, ProbeAct};
+use probeact_loop::intervention::{CommandKind, Gate};
+use probeact_tests::chain::{probeact, run, Episode};
 use probeact_tests::scenes;
 
 /// Steps per episode: 20 s at 20 Hz. A clean pick-and-place takes ~30, the recovery ~90.
@@ -18,7 +19,7 @@ const SEEDS: std::ops::Range<u64> = 0..8;
 
 fn with_chain<F: SafetyFilter>(seed: u64, offset: f64, filter: F, gate: Gate) -> Episode {
     let scene = scenes::phantom(seed, offset);
-    let mut chain = ProbeAct::new(filter, gate);
+    let mut chain = probeact(filter, gate);
     run(&scene, Some(&mut chain), BUDGET).expect("the chain never errs here")
 }
 
@@ -66,14 +67,20 @@ fn first_empty_grasp_pushes_back_and_the_repeat_adds_a_zone_at_the_trap() {
         assert!(failures
             .iter()
             .all(|e| matches!(e, Event::HardEmptyGrasp { .. })));
-        let responses: Vec<Response> = ep.responses().into_iter().map(|(_, r)| r).collect();
-        match responses.as_slice() {
-            [Response::PushBack { from, steps, .. }, Response::ZoneAdded(zone)] => {
+        // The real chain records only whether a response added a zone (`StepRecord::zone_added`); the
+        // push-back's origin is the failure point it was given (what `Response::PushBack::from` restated),
+        // its length is counted from the commands actually sent, and the zone is the newest one in force.
+        match ep.responses().as_slice() {
+            &[(push, false), (added, true)] => {
+                let from = ep.steps[push].chain.as_ref().unwrap().event.unwrap();
+                let from = from.failure_location().unwrap();
                 assert!(
                     (from - mem).norm() < 0.01,
                     "seed {seed}: push-back from {from}"
                 );
-                assert_eq!(*steps, cfg.push_back_steps);
+                assert_eq!(ep.push_back_run(push), cfg.push_back_steps as usize);
+                let record = ep.steps[added].chain.as_ref().unwrap();
+                let zone = *record.zones.last().expect("the new zone is in force");
                 assert!(
                     (zone.center - mem).norm() <= cfg.repeat_radius,
                     "seed {seed}: zone at {} vs p_mem {mem}",
@@ -81,7 +88,7 @@ fn first_empty_grasp_pushes_back_and_the_repeat_adds_a_zone_at_the_trap() {
                 );
                 assert_eq!(zone.radius, cfg.r_safe);
             }
-            other => panic!("seed {seed}: expected [PushBack, ZoneAdded], got {other:?}"),
+            other => panic!("seed {seed}: expected [push-back, zone], got {other:?}"),
         }
     }
 }
@@ -94,7 +101,7 @@ fn before_the_grasp_the_end_effector_never_enters_a_zone() {
         let mut was_pushing = false;
         for (t, s) in ep.steps.iter().enumerate() {
             let c = s.chain.as_ref().unwrap();
-            let pushing = matches!(c.command, Command::PushBack(_));
+            let pushing = c.command == CommandKind::PushBack;
             if was_pushing && !pushing {
                 // A push-back out of a fresh zone must end outside it, or the filter would start inside.
                 for z in &c.zones {
@@ -132,11 +139,8 @@ fn without_zones_the_chain_is_the_identity_bit_for_bit() {
         let mut checked = 0;
         for (t, s) in ep.steps.iter().enumerate() {
             let c = s.chain.as_ref().unwrap();
-            if c.zones.is_empty() && !matches!(c.command, Command::PushBack(_)) {
-                assert!(
-                    matches!(c.command, Command::Passthrough(_)),
-                    "seed {seed} t{t}"
-                );
+            if c.zones.is_empty() && c.command != CommandKind::PushBack {
+                assert_eq!(c.command, CommandKind::Passthrough, "seed {seed} t{t}");
                 assert_eq!(
                     bits(&s.sent),
                     bits(&s.policy.translation),
@@ -157,7 +161,7 @@ fn zones_are_flushed_once_the_end_effector_is_within_rho_clear_of_the_can() {
         let added = ep
             .responses()
             .into_iter()
-            .find(|(_, r)| matches!(r, Response::ZoneAdded(_)))
+            .find(|&(_, zone)| zone)
             .map(|(t, _)| t)
             .expect("a zone was added");
         let can = scenes::phantom(seed, OFFSET).world.objects[0].position;
@@ -242,10 +246,7 @@ fn a_correct_policy_is_left_exactly_alone() {
             .any(|(_, e)| matches!(e, Event::Placed { .. })));
         assert_eq!(with.steps.len(), without.steps.len(), "seed {seed}");
         for (a, b) in with.steps.iter().zip(&without.steps) {
-            assert!(matches!(
-                a.chain.as_ref().unwrap().command,
-                Command::Passthrough(_)
-            ));
+            assert_eq!(a.chain.as_ref().unwrap().command, CommandKind::Passthrough);
             assert_eq!(bits(&a.sent), bits(&b.sent));
             assert_eq!(bits(&a.ee.coords), bits(&b.ee.coords));
             assert_eq!(a.width.to_bits(), b.width.to_bits());
@@ -263,7 +264,7 @@ fn with_the_literal_phase_gate_the_trap_is_reentered_only_in_grasping() {
         for s in &ep.steps {
             let c = s.chain.as_ref().unwrap();
             let inside = c.zones.iter().any(|z| z.h(&s.ee_after) < -1e-6);
-            if inside && !matches!(c.command, Command::PushBack(_)) {
+            if inside && c.command != CommandKind::PushBack {
                 assert!(!c.gate_on && c.phase == Phase::Grasping, "seed {seed}");
                 entered_in_grasping += 1;
             }

@@ -2,8 +2,9 @@
 //! whenever the filter may act, and the chain never touches an action before anything has failed.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
-use probeact_cbf::{ClosedForm, Command, QpFilter, SafetyFilter};
-use probeact_tests::chain::{run, Episode, Gate, ProbeAct};
+use probeact_cbf::{ClosedForm, QpFilter, SafetyFilter};
+use probeact_loop::intervention::{CommandKind, Gate};
+use probeact_tests::chain::{probeact, run, Episode};
 use probeact_tests::scenes;
 use proptest::prelude::*;
 
@@ -19,7 +20,7 @@ fn episode<F: SafetyFilter>(
     let scene = scenes::single_pick(seed, can, [0.25, -0.20], memory_offset);
     match filter {
         Some(f) => {
-            let mut chain = ProbeAct::new(f, gate);
+            let mut chain = probeact(f, gate);
             run(&scene, Some(&mut chain), BUDGET).expect("no chain error")
         }
         None => run::<F>(&scene, None, BUDGET).unwrap(),
@@ -32,7 +33,7 @@ fn assert_forward_invariant(ep: &Episode) -> Result<usize, TestCaseError> {
     let mut filtered = 0;
     for (t, s) in ep.steps.iter().enumerate() {
         let c = s.chain.as_ref().unwrap();
-        if !c.gate_on || c.zones.is_empty() || matches!(c.command, Command::PushBack(_)) {
+        if !c.gate_on || c.zones.is_empty() || c.command == CommandKind::PushBack {
             continue;
         }
         filtered += 1;

@@ -9,9 +9,12 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use nalgebra::{Point3, Vector3};
-use probeact_cbf::QpFilter;
-use probeact_fsm::Event;
-use probeact_tests::chain::{run, Episode, Gate, ProbeAct};
+use probeact_cbf::{Escalation, QpFilter};
+use probeact_fsm::{Event, KinematicFsm};
+use probeact_loop::intervention::Gate;
+use probeact_loop::Intervention;
+use probeact_probe::FixedProbe;
+use probeact_tests::chain::{run, Episode, SeenTracker};
 use probeact_tests::scenes;
 use probeact_tests::world::ACTION_SCALE;
 use probeact_tracker::{HungarianTracker, Tracker, TrackerConfig};
@@ -21,8 +24,15 @@ use probeact_tracker::{HungarianTracker, Tracker, TrackerConfig};
 const FAILING_SEEDS: [u64; 12] = [37, 45, 59, 170, 201, 209, 221, 232, 252, 262, 267, 268];
 
 fn clean_pick_and_place(seed: u64, tracker: HungarianTracker) -> Episode {
-    let mut chain = ProbeAct::new(QpFilter::new(10.0).unwrap(), Gate::UntilClose);
-    chain.tracker = tracker;
+    let mut chain = Intervention::new(
+        FixedProbe::default(), // unused: the stand-in's detections come in as `Perception::Detections`
+        SeenTracker::new(tracker),
+        KinematicFsm::default(),
+        Escalation::default(),
+        QpFilter::new(10.0).unwrap(),
+        Gate::UntilClose,
+        1,
+    );
     run(&scenes::phantom(seed, 0.0), Some(&mut chain), 400).unwrap()
 }
 

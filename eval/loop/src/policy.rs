@@ -88,7 +88,11 @@ impl<'a> Observation<'a> {
     ///
     /// # Errors
     /// [`LoopError::MissingInput`] when absent, [`LoopError::Shape`] when its buffer has the wrong length.
-    pub fn require_image(&self, policy: &'static str, name: &str) -> Result<&CameraImage<'a>, LoopError> {
+    pub fn require_image(
+        &self,
+        policy: &'static str,
+        name: &str,
+    ) -> Result<&CameraImage<'a>, LoopError> {
         let img = self.image(name).ok_or_else(|| LoopError::MissingInput {
             policy,
             what: format!("the camera image `{name}`"),

@@ -18,7 +18,7 @@ pub mod trace;
 pub mod truth;
 
 pub use episode::{run_arm, run_arm_observed, EpisodeSpec, RunConfig, StepObserver};
-pub use probeact_loop::StepView;
 pub use jsonl::Results;
 pub use pool::run_pool;
+pub use probeact_loop::StepView;
 pub use record::{Arm, EpisodeRecord, PerceptionSource};

@@ -8,9 +8,9 @@ use crate::error::EvalError;
 
 /// Runs `jobs` on `workers` threads. `make` builds one worker's state (on its thread); `work` runs one job;
 /// `sink` sees every result on the calling thread in completion order. A worker whose `make` fails reports
-/// the error once and stops; the other workers go on, and the first such error is returned at the end, after
-/// every result that could be produced has reached `sink`. An error from `sink` stops the pool (workers finish
-/// their current job) and is returned.
+/// the error once, as [`EvalError::Worker`] with its index, and stops; the other workers go on, and the first
+/// such error is returned at the end, after every result that could be produced has reached `sink`. An error
+/// from `sink` stops the pool (workers finish their current job) and is returned.
 pub fn run_pool<J, R, W>(
     jobs: Vec<J>,
     workers: usize,
@@ -26,14 +26,17 @@ where
     let stop = std::sync::atomic::AtomicBool::new(false);
     let (tx, rx) = mpsc::channel::<Result<R, EvalError>>();
     std::thread::scope(|s| {
-        for _ in 0..workers.max(1) {
+        for index in 0..workers.max(1) {
             let tx = tx.clone();
             let (queue, stop, make, work) = (&queue, &stop, &make, &work);
             s.spawn(move || {
                 let mut state = match make() {
                     Ok(w) => w,
                     Err(e) => {
-                        let _ = tx.send(Err(e));
+                        let _ = tx.send(Err(EvalError::Worker {
+                            index,
+                            source: Box::new(e),
+                        }));
                         return;
                     }
                 };
@@ -99,9 +102,9 @@ mod tests {
             3,
             || {
                 if n.fetch_add(1, std::sync::atomic::Ordering::SeqCst) == 0 {
-                    Err(EvalError::Config {
-                        field: "worker".into(),
-                        reason: "stand-in failure".into(),
+                    Err(EvalError::Io {
+                        path: "policy.safetensors".into(),
+                        source: std::io::ErrorKind::NotFound.into(),
                     })
                 } else {
                     Ok(())
@@ -113,7 +116,13 @@ mod tests {
                 Ok(())
             },
         );
-        assert!(r.is_err());
+        match r {
+            Err(EvalError::Worker { index, source }) => {
+                assert!(index < 3, "{index}");
+                assert!(matches!(*source, EvalError::Io { .. }), "{source}");
+            }
+            other => panic!("expected the failed worker's error, got {other:?}"),
+        }
         assert_eq!(got, 20);
     }
 }

@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use probeact_loop::StepView;
 use super::record::Arm;
 use crate::error::EvalError;
 use crate::intervention::StepRecord;
+use probeact_loop::StepView;
 
 /// One trace line.
 #[derive(Debug, Clone, Serialize)]

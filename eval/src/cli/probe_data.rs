@@ -34,6 +34,7 @@ use super::Range;
 use crate::benchmark::run_pool;
 use crate::error::EvalError;
 use crate::policy::bc::BcPolicy;
+use crate::policy::build::{PolicyArgs, PolicyKind};
 use clap::Args;
 use plan::{plan, Job};
 use probeact_probe::{Channel, DatasetHeader, DatasetWriter, FeatureDtype, Pooling};
@@ -50,15 +51,38 @@ use std::time::Instant;
 pub const DEFAULT_SEED: u64 = 424_242;
 /// The split name written into every artifact.
 pub const SPLIT: &str = "probe-train";
+/// The largest layer index `--layers` may name for a remote policy (OpenVLA-OFT's 7B has 32).
+const REMOTE_MAX_LAYER: u32 = 256;
+
+/// The shape of a policy's hidden states, for the dataset's channels and the cameras.
+struct HiddenShape {
+    /// The largest layer index.
+    layers: u32,
+    /// Cells per side of the image patch grid.
+    grid: usize,
+    /// Token width.
+    dim: usize,
+    /// Camera resolution.
+    image_size: u32,
+}
+
 /// Shard file extension.
 pub const SHARD_EXT: &str = "pafr";
 
 /// Options of `collect-probe-data`.
 #[derive(Debug, Clone, Args)]
 pub struct CollectProbeDataArgs {
-    /// BcPolicy weight file.
-    #[arg(long)]
-    pub weights: PathBuf,
+    /// The policy whose hidden states are collected: `bc` (`--weights`, required) or `remote` (an OpenVLA-OFT
+    /// deploy server at `--url` returning hidden states; give `--layers` as the layer(s) it returns and
+    /// `--hidden-dim`, `--hidden-grid` as their size).
+    #[command(flatten)]
+    pub policy: PolicyArgs,
+    /// `remote`: the width of the server's hidden states (OpenVLA-OFT's LLaMA-2 7B: 4096).
+    #[arg(long, default_value_t = 4096)]
+    pub hidden_dim: usize,
+    /// `remote`: cells per side of the server's pooled patch grid (`server.py --hidden_grid`, default 4).
+    #[arg(long, default_value_t = 4)]
+    pub hidden_grid: usize,
     /// Suite.
     #[arg(long)]
     pub suite: String,
@@ -176,20 +200,74 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
             })
         }
     };
-    let (probe, header) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
-    let policy_config = probe.config().clone();
-    drop(probe);
-    let layers = parse_layers(&args.layers, policy_config.layers as u32)?;
+    // What the hidden states look like: BcPolicy's from its file, a server's from the flags.
+    let (shape, policy_meta) = match args.policy.policy {
+        PolicyKind::Bc => {
+            let weights = args.policy.weights_or(None)?;
+            let (probe, header) = BcPolicy::load(&weights, tch::Device::Cpu)?;
+            let c = probe.config().clone();
+            let (sha, weight_bytes) = sha256_file(&weights)?;
+            let meta = serde_json::json!({
+                "policy": "bc",
+                "weights": weights.display().to_string(),
+                "weights_sha256": sha,
+                "weights_bytes": weight_bytes,
+                "weights_meta": header.meta,
+                "policy_config": c,
+            });
+            (
+                HiddenShape {
+                    layers: c.layers as u32,
+                    grid: c.grid,
+                    dim: c.dim,
+                    image_size: c.image_size as u32,
+                },
+                meta,
+            )
+        }
+        PolicyKind::Remote => {
+            if args.layers.trim() == "all" {
+                return Err(EvalError::Config {
+                    field: "--layers".into(),
+                    reason: "--policy remote: give the layer(s) the server returns (server.py --hidden_layer)".into(),
+                });
+            }
+            let remote = args.policy.remote_config()?;
+            let meta = serde_json::json!({
+                "policy": "remote",
+                "url": remote.url,
+                "hidden_dim": args.hidden_dim,
+                "hidden_grid": args.hidden_grid,
+                "image_size": args.policy.image_size,
+            });
+            (
+                HiddenShape {
+                    layers: REMOTE_MAX_LAYER,
+                    grid: args.hidden_grid,
+                    dim: args.hidden_dim,
+                    image_size: args.policy.image_size,
+                },
+                meta,
+            )
+        }
+        PolicyKind::Expert => {
+            return Err(EvalError::Config {
+                field: "--policy".into(),
+                reason: "the scripted expert has no hidden states: use bc or remote".into(),
+            })
+        }
+    };
+    let layers = parse_layers(&args.layers, shape.layers)?;
     let poolings = parse_poolings(&args.poolings)?;
     if let Some(g) = poolings.iter().find_map(|p| match p {
-        Pooling::ImgSpatial { grid } if *grid > policy_config.grid => Some(*grid),
+        Pooling::ImgSpatial { grid } if *grid > shape.grid => Some(*grid),
         _ => None,
     }) {
         return Err(EvalError::Config {
             field: "--poolings".into(),
             reason: format!(
                 "grid {g} exceeds the policy's {0}×{0} patch grid",
-                policy_config.grid
+                shape.grid
             ),
         });
     }
@@ -199,11 +277,10 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
             poolings.iter().map(move |&pooling| Channel {
                 layer: Some(l),
                 pooling,
-                dim: pooling.output_dim(policy_config.dim),
+                dim: pooling.output_dim(shape.dim),
             })
         })
         .collect();
-    let (sha, weight_bytes) = sha256_file(&args.weights)?;
     let paths = DataPaths::from_env();
     let mut jobs = plan(args, suite, &paths)?;
     if let Some(sh) = args.shard {
@@ -238,17 +315,13 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         "perturbed": args.perturbed,
         "categories": args.categories,
         "protocol": "10 no-op actions, then query every step and execute the first action (actions_per_query = 1)",
-        "weights": args.weights.display().to_string(),
-        "weights_sha256": sha,
-        "weights_bytes": weight_bytes,
-        "weights_meta": header.meta,
-        "policy_config": policy_config,
+        "policy": policy_meta,
         "max_steps": args.max_steps.unwrap_or_else(|| suite.max_steps()),
         "render": if args.fast_render { "fast" } else { "robosuite" },
     });
     let dataset_header = DatasetHeader::new(dtype, channels.clone(), provenance.clone());
     let cams = CameraConfig {
-        size: policy_config.image_size as u32,
+        size: shape.image_size,
         preset: if args.fast_render {
             Preset::Fast
         } else {
@@ -277,11 +350,10 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
         || {
             let i = next_shard.fetch_add(1, Ordering::SeqCst);
             let path = &shards[i.min(shards.len() - 1)];
-            let (mut policy, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
-            policy.set_hidden_layers(layers.clone())?;
+            let built = args.policy.build(None, Some(layers.clone()))?;
             Ok(Worker {
                 env: None,
-                policy: Box::new(policy),
+                policy: built.policy,
                 writer: DatasetWriter::create(path, dataset_header.clone())?,
                 shard: path
                     .file_name()

@@ -167,10 +167,7 @@ impl PolicyArgs {
                         ));
                     };
                     if !v.iter().all(|c| c.is_finite()) {
-                        return Err(cfg(
-                            "--expert-grasp-offset",
-                            format!("{v:?} is not finite"),
-                        ));
+                        return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
                     }
                     c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
                 }

@@ -22,9 +22,7 @@
 pub mod config;
 
 use nalgebra::{Point3, Vector3};
-use probeact_cbf::{
-    ClosedForm, Command, Escalation, QpFilter, Response, SafetyFilter, Zone,
-};
+use probeact_cbf::{ClosedForm, Command, Escalation, QpFilter, Response, SafetyFilter, Zone};
 use probeact_fsm::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs, Phase};
 use probeact_probe::{HiddenState, Probe};
 use probeact_tracker::{HungarianTracker, Tracker};

@@ -1,7 +1,7 @@
 #![allow(clippy::unwrap_used)]
 use super::*;
-use probeact_cbf::CbfError;
 use probeact_cbf::CbfConfig;
+use probeact_cbf::CbfError;
 use probeact_probe::FixedProbe;
 use proptest::prelude::*;
 
@@ -151,7 +151,12 @@ fn a_probe_error_is_recorded_as_a_frame_without_detections() {
     assert_eq!(out, a);
     assert!(rec.detections.is_empty());
     assert_eq!(rec.error.as_ref().unwrap().stage, FaultStage::Probe);
-    assert!(rec.error.as_ref().unwrap().to_string().starts_with("probe:"));
+    assert!(rec
+        .error
+        .as_ref()
+        .unwrap()
+        .to_string()
+        .starts_with("probe:"));
 }
 
 #[test]

@@ -31,7 +31,11 @@ pub(super) struct TestImages {
 }
 
 pub(super) fn images() -> TestImages {
-    let img = |seed: u8| -> Vec<u8> { (0..4 * 3 * 3).map(|i| (i as u8).wrapping_mul(seed)).collect() };
+    let img = |seed: u8| -> Vec<u8> {
+        (0..4 * 3 * 3)
+            .map(|i| (i as u8).wrapping_mul(seed))
+            .collect()
+    };
     TestImages {
         agentview: img(7),
         eye_in_hand: img(11),
@@ -39,7 +43,11 @@ pub(super) fn images() -> TestImages {
 }
 
 /// An observation of `imgs` (4 × 3 images) and `proprio`.
-pub(super) fn obs<'a>(proprio: &'a [f64], imgs: &'a TestImages, instruction: &'a str) -> Observation<'a> {
+pub(super) fn obs<'a>(
+    proprio: &'a [f64],
+    imgs: &'a TestImages,
+    instruction: &'a str,
+) -> Observation<'a> {
     let cam = |name: &'a str, rgb: &'a [u8]| CameraImage {
         name,
         width: 4,

@@ -241,6 +241,7 @@ pub(super) fn plan(
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
+    use crate::policy::build::{PolicyArgs, PolicyKind};
     use proptest::prelude::*;
 
     #[test]
@@ -272,7 +273,12 @@ mod tests {
 
     fn args(perturbed: bool, seed: u64) -> CollectProbeDataArgs {
         CollectProbeDataArgs {
-            weights: "unused".into(),
+            policy: PolicyArgs {
+                weights: Some("unused".into()),
+                ..PolicyArgs::new(PolicyKind::Bc)
+            },
+            hidden_dim: 4096,
+            hidden_grid: 4,
             suite: "libero_spatial".into(),
             tasks: "0,1".parse().unwrap(),
             inits: "0..3".parse().unwrap(),

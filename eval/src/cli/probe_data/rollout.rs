@@ -55,14 +55,8 @@ pub(super) fn episode(w: &mut Worker, job: &Job, ctx: &Ctx<'_>) -> Result<ProbeE
         id: job.id,
         names: names.iter().map(String::as_str).collect(),
     };
-    let ep = probeact_loop::run_episode(
-        &mut world,
-        w.policy.as_mut(),
-        None,
-        &config,
-        &mut frames,
-    )
-    .into_result()?;
+    let ep = probeact_loop::run_episode(&mut world, w.policy.as_mut(), None, &config, &mut frames)
+        .into_result()?;
     w.writer.flush()?;
     Ok(ProbeEpisode {
         id: job.id,

@@ -10,7 +10,7 @@ use probeact_sim_libero::RgbImage;
 
 use super::overlay::Rgb;
 use super::quantize::quantize;
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 
 /// NeuQuant speed (1 best … 30 fastest); the `gif` crate's suggested compromise.
 pub const DEFAULT_QUANT_SPEED: i32 = 10;
@@ -130,7 +130,11 @@ impl GifWriter {
             return Err(EvalError::Shape {
                 what: format!("GIF frame {} of {}", self.frames, self.path.display()),
                 expected: format!("{}×{}×3 bytes", self.width, self.height),
-                got: format!("{}×{} with {} bytes", img.width, img.height, img.data.len()),
+                got: Found::Image {
+                    width: img.width,
+                    height: img.height,
+                    bytes: Some(img.data.len()),
+                },
             });
         }
         // Sizes were checked against u16 in `create`.

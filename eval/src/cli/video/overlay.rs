@@ -246,7 +246,9 @@ pub fn draw_marks(img: &mut RgbImage, cam: &Pinhole, marks: &Marks<'_>) {
     }
     for t in &marks.record.tracks {
         let (id, seen) = (t.id, t.seen);
-        let Some([u, v]) = proj(&t.position) else { continue };
+        let Some([u, v]) = proj(&t.position) else {
+            continue;
+        };
         let c = if seen { TRACK_SEEN } else { TRACK_COASTING };
         if marks.record.target == Some(id) {
             ring(&mut scene, u, v, 6.0 * sf, sf, TARGET);

@@ -6,7 +6,7 @@
 //! (matrices, convolution kernels, embedding tables), not to biases and norm scales.
 
 use super::TorchContext;
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use tch::{Kind, Tensor};
 
 /// β₁ (PyTorch's default).
@@ -145,7 +145,7 @@ impl AdamW {
                 return Err(EvalError::Shape {
                     what: format!("optimiser state of {name}"),
                     expected: format!("{:?}", p.size()),
-                    got: format!("{shape:?}"),
+                    got: Found::Dims(shape),
                 });
             }
             for (dst, src) in [(m, mv), (v, vv)] {

@@ -91,7 +91,7 @@ pub use norm::Normalizer;
 pub use tokenizer::Tokenizer;
 pub use train::train_bc;
 
-use crate::error::{check_finite, EvalError};
+use crate::error::{check_finite, EvalError, Found};
 use crate::policy::PolicyError;
 use crate::policy::{cameras, Action, Observation, Policy, PolicyOutput};
 use config::{CAMERAS, PROPRIO_DIM};
@@ -136,11 +136,10 @@ impl BcPolicy {
                     net.table_size(),
                     net.config().max_words
                 ),
-                got: format!(
-                    "{} rows and {} words",
-                    tokenizer.table_size(),
-                    tokenizer.max_words()
-                ),
+                got: Found::Tokenizer {
+                    rows: tokenizer.table_size(),
+                    words: tokenizer.max_words(),
+                },
             });
         }
         if !norm.is_valid() {
@@ -216,14 +215,13 @@ impl BcPolicy {
             pixels.extend_from_slice(img.rgb);
         }
         check_finite("proprio", obs.proprio)?;
-        let p: [f32; PROPRIO_DIM] =
-            <[f64; PROPRIO_DIM]>::try_from(obs.proprio)
-                .map_err(|_| EvalError::Shape {
-                    what: "proprio".into(),
-                    expected: format!("{PROPRIO_DIM} values"),
-                    got: obs.proprio.len().to_string(),
-                })?
-                .map(|v| v as f32);
+        let p: [f32; PROPRIO_DIM] = <[f64; PROPRIO_DIM]>::try_from(obs.proprio)
+            .map_err(|_| EvalError::Shape {
+                what: "proprio".into(),
+                expected: format!("{PROPRIO_DIM} values"),
+                got: Found::Count(obs.proprio.len()),
+            })?
+            .map(|v| v as f32);
         let device = self.net.device();
         let ctx = "policy input";
         Ok(NetInput {

@@ -13,7 +13,7 @@
 use super::config::{BcConfig, ACTION_DIM, CAMERAS, PROPRIO_DIM};
 use super::layers::{Init, Linear, Norm, Start, EPS, INIT_STD};
 use super::TorchContext;
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use tch::nn;
@@ -209,7 +209,7 @@ impl BcNet {
             return Err(EvalError::Shape {
                 what: "policy images".into(),
                 expected: format!("[B, {CAMERAS}, {side}, {side}, 3]"),
-                got: format!("{s:?}"),
+                got: Found::Dims(s),
             });
         }
         let ctx = "image stem";
@@ -259,7 +259,7 @@ impl BcNet {
             return Err(EvalError::Shape {
                 what: "policy words / proprio".into(),
                 expected: format!("[{b}, {l}] and [{b}, {PROPRIO_DIM}]"),
-                got: format!("{:?} and {:?}", input.words.size(), input.proprio.size()),
+                got: Found::DimsEach(vec![input.words.size(), input.proprio.size()]),
             });
         }
         let ctx = "policy forward";
@@ -345,13 +345,13 @@ impl BcNet {
             let (values, shape) = source(&name).ok_or_else(|| EvalError::Shape {
                 what: format!("weight {name}"),
                 expected: "present in the file".into(),
-                got: "missing".into(),
+                got: Found::Missing,
             })?;
             if shape != var.size() {
                 return Err(EvalError::Shape {
                     what: format!("weight {name}"),
                     expected: format!("{:?}", var.size()),
-                    got: format!("{shape:?}"),
+                    got: Found::Dims(shape),
                 });
             }
             let t = Tensor::from_slice(&values)

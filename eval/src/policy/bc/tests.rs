@@ -5,8 +5,8 @@
 
 use super::file::{WeightDtype, BC_FORMAT};
 use super::*;
-use probeact_probe::Pooling;
 use crate::libero::observation;
+use probeact_probe::Pooling;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;
 
@@ -74,7 +74,11 @@ pub(crate) fn images(size: usize, k: u8) -> Images {
 fn act(p: &mut BcPolicy, imgs: &Images, instruction: &str) -> PolicyOutput {
     let s = state();
     let obs = observation(&s, Some(imgs), "");
-    p.act(&Observation { instruction: instruction, ..obs.clone() }).unwrap()
+    p.act(&Observation {
+        instruction: instruction,
+        ..obs.clone()
+    })
+    .unwrap()
 }
 
 #[test]
@@ -146,17 +150,32 @@ fn missing_or_wrong_images_are_errors() {
     let s = state();
     let obs = observation(&s, None, "");
     assert!(matches!(
-        p.act(&Observation { instruction: "x", ..obs.clone() }),
+        p.act(&Observation {
+            instruction: "x",
+            ..obs.clone()
+        }),
         Err(PolicyError::MissingInput { .. })
     ));
     let big = images(64, 0);
     let obs = observation(&s, Some(&big), "");
-    assert!(matches!(p.act(&Observation { instruction: "x", ..obs.clone() }), Err(PolicyError::Shape { .. })));
+    assert!(matches!(
+        p.act(&Observation {
+            instruction: "x",
+            ..obs.clone()
+        }),
+        Err(PolicyError::Shape { .. })
+    ));
     let mut bad = state();
     bad.proprio[3] = f64::NAN;
     let imgs = images(32, 0);
     let obs = observation(&bad, Some(&imgs), "");
-    assert!(matches!(p.act(&Observation { instruction: "x", ..obs.clone() }), Err(PolicyError::NonFinite { .. })));
+    assert!(matches!(
+        p.act(&Observation {
+            instruction: "x",
+            ..obs.clone()
+        }),
+        Err(PolicyError::NonFinite { .. })
+    ));
 }
 
 fn tmp(name: &str) -> std::path::PathBuf {
@@ -205,8 +224,16 @@ fn f16_files_are_smaller_stable_and_close() {
     let imgs = images(32, 1);
     let obs = observation(&s, Some(&imgs), "");
     let (x, y) = (
-        p.act(&Observation { instruction: "open the drawer", ..obs.clone() }).unwrap(),
-        q.act(&Observation { instruction: "open the drawer", ..obs.clone() }).unwrap(),
+        p.act(&Observation {
+            instruction: "open the drawer",
+            ..obs.clone()
+        })
+        .unwrap(),
+        q.act(&Observation {
+            instruction: "open the drawer",
+            ..obs.clone()
+        })
+        .unwrap(),
     );
     let last = |o: &PolicyOutput| Pooling::LastToken.pool(o.hidden.last().unwrap()).unwrap();
     let (lx, ly) = (last(&x), last(&y));

@@ -2,16 +2,18 @@
 //! fin, approach (in front of a handle, pitched; above a fin), go in, close, drive the joint past LIBERO's
 //! threshold, let go and retreat, re-planning on a slip as the pick-and-place does.
 
-use super::config::Phase;
+use super::config::{ExpertConfig, Phase};
 use super::control::{angle_between, move_towards, turn_towards, yawed};
 use super::fixture::{
     aim, body_boxes, body_pose, facing, goal_sign, handle_point, joint, knob_grasp, line_yaw,
-    rotate_about, Articulation, JointGoal,
+    rotate_about, Articulation, Joint, JointGoal,
 };
+use super::geometry::Obb;
 use super::ScriptedExpert;
 use crate::error::EvalError;
 use crate::policy::Action;
-use nalgebra::{Matrix3, Point3, Vector2, Vector3};
+use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector2, Vector3};
+use probeact_sim_libero::catalog::Threshold;
 use probeact_sim_libero::Env;
 
 /// The expert's hold on a fixture.
@@ -39,6 +41,62 @@ pub(super) const STANDOFF: f64 = 0.06;
 /// Past-threshold margins: metres for slides, radians for hinges.
 pub(super) const MARGIN: (f64, f64) = (0.015, 0.15);
 
+/// Everything one action of a fixture skill is decided from, read once at the start of the call (so every
+/// phase sees the hold, the wrist orientation and the joint as they were before this action changed them).
+struct FixtureStep<'a> {
+    cfg: ExpertConfig,
+    art: &'a Articulation,
+    j: Joint,
+    /// LIBERO's threshold for the goal.
+    t: Threshold,
+    /// +1 if the goal lies towards larger joint values, else −1.
+    sign: f64,
+    /// The joint is past the aim (or already satisfies the goal before anything was planned).
+    reached: bool,
+    timed_out: bool,
+    bpos: Point3<f64>,
+    brot: UnitQuaternion<f64>,
+    hold: Option<FixtureHold>,
+    /// The grasp point in the world now (it moves with the body).
+    grasp: Option<Point3<f64>>,
+    /// The hand orientation the skill holds (the hold's, else the yawed reference).
+    orient: Matrix3<f64>,
+    ee: Point3<f64>,
+    r_cur: Matrix3<f64>,
+    r_ref: Matrix3<f64>,
+    settled: bool,
+    fingers_still: bool,
+    gripper_width: f64,
+}
+
+/// A planned hold: grasp point (world), hand orientation (drawers), pull direction (drawers), wrist yaw.
+type Hold = (Point3<f64>, Option<Matrix3<f64>>, Vector3<f64>, f64);
+
+impl FixtureStep<'_> {
+    /// An action towards `to` at most `vmax`, turning towards `r_des`, with gripper command `g`.
+    fn act(&self, to: Point3<f64>, vmax: f64, r_des: &Matrix3<f64>, g: f64) -> Action {
+        let p = move_towards(&self.ee, &to, vmax);
+        let r = turn_towards(&self.r_cur, r_des, 1.0);
+        [p[0], p[1], p[2], r[0], r[1], r[2], g]
+    }
+
+    /// Stay where the hand is, in the skill's orientation.
+    fn still(&self, g: f64) -> Action {
+        self.act(self.ee, 1.0, &self.orient, g)
+    }
+
+    /// The finger span servoed to `w`: the filter moves ~1 cm per action and lags by ~2.
+    fn span(&self, w: f64) -> f64 {
+        if self.gripper_width > w + 0.006 {
+            1.0
+        } else if self.gripper_width < w - 0.006 {
+            -1.0
+        } else {
+            0.0
+        }
+    }
+}
+
 impl ScriptedExpert {
     /// The action of a fixture skill. `settled`/`fingers_still` as in `step`.
     #[allow(clippy::too_many_arguments)]
@@ -53,277 +111,298 @@ impl ScriptedExpert {
         fingers_still: bool,
         art: &Articulation,
     ) -> Result<Action, EvalError> {
-        let cfg = self.config.clone();
         let j = joint(env, &art.joint)?;
         let t = art
             .goal
             .threshold(&art.category)
-            .ok_or_else(|| EvalError::Unsupported {
-                policy: "ScriptedExpert",
-                what: format!("{:?} of a {}", art.goal, art.category),
-            })?;
+            .ok_or_else(|| unsupported(format!("{:?} of a {}", art.goal, art.category)))?;
         let sign = goal_sign(t);
         let target_q = aim(t, if j.hinge { MARGIN.1 } else { MARGIN.0 }, j.range);
         let reached = sign * (j.q - target_q) >= 0.0 || (t.holds(j.q) && self.phase == Phase::Plan);
-        let timed_out = self.phase_steps > cfg.phase_timeout;
         let (bpos, brot) = body_pose(env, j.body);
         let hold = self.fixture.clone();
-        let grasp = hold.as_ref().map(|h| bpos + brot * h.local);
-        let orient = hold
-            .as_ref()
-            .and_then(|h| h.orient)
-            .unwrap_or_else(|| yawed(&r_ref, self.yaw));
-        let act = |to: Point3<f64>, vmax: f64, r_des: &Matrix3<f64>, g: f64| -> Action {
-            let p = move_towards(&ee, &to, vmax);
-            let r = turn_towards(&r_cur, r_des, 1.0);
-            [p[0], p[1], p[2], r[0], r[1], r[2], g]
+        let s = FixtureStep {
+            cfg: self.config.clone(),
+            art,
+            t,
+            sign,
+            reached,
+            timed_out: self.phase_steps > self.config.phase_timeout,
+            bpos,
+            brot,
+            grasp: hold.as_ref().map(|h| bpos + brot * h.local),
+            orient: hold
+                .as_ref()
+                .and_then(|h| h.orient)
+                .unwrap_or_else(|| yawed(&r_ref, self.yaw)),
+            hold,
+            j,
+            ee,
+            r_cur,
+            r_ref,
+            settled,
+            fingers_still,
+            gripper_width: obs.gripper_width,
         };
-        let still = |g: f64| act(ee, 1.0, &orient, g);
-        // The finger span servoed to `w`: the filter moves ~1 cm per action and lags by ~2.
-        let span = |w: f64| {
-            if obs.gripper_width > w + 0.006 {
-                1.0
-            } else if obs.gripper_width < w - 0.006 {
-                -1.0
-            } else {
-                0.0
-            }
-        };
-        match self.phase {
-            Phase::Plan => {
-                if reached {
-                    self.next_skill();
-                    return Ok(still(-1.0));
-                }
-                let boxes = body_boxes(env, j.body);
-                let c0 = r_ref.column(0).xy();
-                let c0 = if c0.norm() > 1e-6 {
-                    c0.normalize()
-                } else {
-                    Vector2::y()
-                };
-                let h = if j.hinge {
-                    if j.axis.z.abs() < 0.9 {
-                        return Err(EvalError::Unsupported {
-                            policy: "ScriptedExpert",
-                            what: format!("turning {}, whose axis is not vertical", art.joint),
-                        });
-                    }
-                    let g = knob_grasp(&boxes, j.anchor, j.axis, cfg.grasp.rim_depth).ok_or_else(
-                        || EvalError::Unsupported {
-                            policy: "ScriptedExpert",
-                            what: format!("turning {}, whose body has no collision box", art.joint),
-                        },
-                    )?;
-                    self.yaw = line_yaw(c0, g.across.xy());
-                    FixtureHold {
-                        local: brot.inverse() * (g.point - bpos),
-                        orient: None,
-                        out: Vector3::zeros(),
-                        start: None,
-                        stage: 0,
-                        home: ee,
-                    }
-                } else {
-                    let out = j.axis * sign;
-                    if out.z.abs() > 0.3 {
-                        return Err(EvalError::Unsupported {
-                            policy: "ScriptedExpert",
-                            what: format!("sliding {}, whose axis is not horizontal", art.joint),
-                        });
-                    }
-                    // The front is where the drawer opens to, whichever way this goal moves it.
-                    let front =
-                        j.axis * goal_sign(JointGoal::Open.threshold(&art.category).unwrap_or(t));
-                    let g = handle_point(&boxes, front).ok_or_else(|| EvalError::Unsupported {
-                        policy: "ScriptedExpert",
-                        what: format!("sliding {}, whose body has no collision box", art.joint),
-                    })?;
-                    self.yaw = line_yaw(c0, front.xy());
-                    FixtureHold {
-                        local: brot.inverse() * (g - bpos),
-                        orient: Some(facing(&yawed(&r_ref, self.yaw), front)),
-                        out: front,
-                        start: None,
-                        stage: 0,
-                        home: ee,
-                    }
-                };
-                self.fixture = Some(h);
-                self.goto(Phase::Approach);
-                Ok(still(-1.0))
-            }
-            Phase::Approach => {
-                let (Some(g), Some(h)) = (grasp, hold) else {
-                    self.goto(Phase::Plan);
-                    return Ok(still(-1.0));
-                };
-                let turned = angle_between(&r_cur, &orient) < cfg.yaw_tol * 2.0;
-                if h.orient.is_some() {
-                    // In front of the handle, high first so the pitched hand clears the table's objects.
-                    let pre = g + h.out * STANDOFF;
-                    let far = (ee.xy() - pre.xy()).norm() > 0.02;
-                    let wp = if far {
-                        pre + Vector3::z() * cfg.approach_height
-                    } else {
-                        pre
-                    };
-                    if !far && (((ee - pre).norm() < cfg.pos_tol && turned) || timed_out) {
-                        self.goto(Phase::Descend);
-                    }
-                    let wp = self.integrated(ee, wp);
-                    Ok(act(wp, 1.0, &orient, span(FRONT_OPENING)))
-                } else {
-                    let pre = g + Vector3::z() * cfg.approach_height;
-                    let wp = if ee.z < pre.z - 0.02 && (ee.xy() - pre.xy()).norm() > 0.02 {
-                        Point3::new(ee.x, ee.y, pre.z)
-                    } else {
-                        pre
-                    };
-                    let xy_err = (ee.xy() - pre.xy()).norm();
-                    if (turned && (xy_err < cfg.pos_tol || (settled && xy_err < 0.015)))
-                        || timed_out
-                    {
-                        self.goto(Phase::Descend);
-                    }
-                    let wp = self.integrated(ee, wp);
-                    Ok(act(wp, 1.0, &orient, -1.0))
-                }
-            }
-            Phase::Descend => {
-                let (Some(g), Some(h)) = (grasp, hold) else {
-                    self.goto(Phase::Plan);
-                    return Ok(still(-1.0));
-                };
-                let err = (ee - g).norm();
-                if err < cfg.fine_tol
-                    || (settled && self.phase_steps > 5 && err < 0.015)
-                    || timed_out
-                {
-                    self.goto(Phase::Close);
-                }
-                let gripper = if h.orient.is_some() {
-                    span(FRONT_OPENING)
-                } else {
-                    -1.0
-                };
-                let to = self.integrated(ee, g);
-                Ok(act(to, cfg.slow, &orient, gripper))
-            }
-            Phase::Close => {
-                let at = *self.hold_at.get_or_insert(grasp.unwrap_or(ee));
-                if (self.phase_steps >= cfg.close_steps && fingers_still)
-                    || self.phase_steps >= 2 * cfg.close_steps
-                {
-                    if let Some(h) = self.fixture.as_mut() {
-                        h.start = Some((j.q, self.yaw, ee));
-                    }
-                    self.goto(Phase::Lift);
-                }
-                let to = self.integrated(ee, at);
-                Ok(act(to, cfg.slow, &orient, 1.0))
-            }
-            // Lift is the fixture skills' actuation: pull, push or turn, holding on.
-            Phase::Lift => {
-                let (Some(g), Some(h)) = (grasp, hold) else {
-                    self.fail_attempt();
-                    return Ok(still(-1.0));
-                };
-                if reached || self.phase_steps > 3 * cfg.phase_timeout {
-                    self.goto(Phase::Release);
-                    return Ok(still(1.0));
-                }
-                if (ee - g).norm() > 0.04 {
-                    // The hand slipped off the handle or fin.
-                    self.fail_attempt();
-                    return Ok(still(-1.0));
-                }
-                match h.start {
-                    Some((q0, yaw0, p0)) if j.hinge => {
-                        let dq = j.q + sign * 0.3 - q0;
-                        self.yaw = yaw0 + dq * j.axis.z.signum();
-                        let to = rotate_about(p0, j.anchor, j.axis, dq);
-                        Ok(act(to, cfg.slow, &yawed(&r_ref, self.yaw), 1.0))
-                    }
-                    _ => {
-                        // 5 cm ahead at full speed: the drawer's damping (50 N·s/m) sets the pace, not the hand.
-                        let to = g + j.axis * sign * 0.05;
-                        Ok(act(to, 1.0, &orient, 1.0))
-                    }
-                }
-            }
-            Phase::Release => {
-                let at = *self.hold_at.get_or_insert(ee);
-                if (self.phase_steps >= cfg.open_steps && fingers_still)
-                    || self.phase_steps >= 2 * cfg.open_steps
-                {
-                    self.goto(Phase::Retreat);
-                }
-                Ok(act(at, cfg.slow, &orient, -1.0))
-            }
-            Phase::Retreat => {
-                // Drawers: back off along the pull direction (the lower finger is under the bar), rise with
-                // the fingers turned down again, and go back to where the skill began, so that the next skill's
-                // straight approach does not sweep through the open drawer. Knobs: rise.
-                let front = hold.as_ref().is_some_and(|h| h.orient.is_some());
-                let stage = hold.as_ref().map_or(1, |h| if front { h.stage } else { 1 });
-                let home = hold.as_ref().map_or(ee, |h| h.home);
-                let (to, r_des) = match (&hold, stage) {
-                    (Some(h), 0) => (
-                        *self
-                            .hold_at
-                            .get_or_insert(ee + h.out * (0.5 * cfg.retreat_height)),
-                        orient,
-                    ),
-                    (_, 1) => (
-                        *self
-                            .hold_at
-                            .get_or_insert(ee + Vector3::z() * cfg.approach_height),
-                        yawed(&r_ref, self.yaw),
-                    ),
-                    _ => (
-                        Point3::new(home.x, home.y, home.z.max(ee.z)),
-                        yawed(&r_ref, self.yaw),
-                    ),
-                };
-                // Near home is enough (the next approach goes on from there), but turned back fully: a pitched wrist
-                // left to the next approach can swing the arm into a bad posture.
-                let tol = if stage == 2 { 0.03 } else { cfg.pos_tol };
-                let there = (ee - to).norm() < tol || timed_out;
-                let turned =
-                    !front || angle_between(&r_cur, &r_des) < cfg.yaw_tol * 2.0 || timed_out;
-                if there && turned && front && stage < 2 {
-                    if let Some(h) = self.fixture.as_mut() {
-                        h.stage += 1;
-                    }
-                    self.goto(Phase::Retreat);
-                } else if there && turned {
-                    if t.holds(j.q) {
-                        self.next_skill();
-                    } else {
-                        self.fail_attempt();
-                        if self.phase == Phase::Recover {
-                            self.goto(Phase::Plan);
-                        }
-                    }
-                }
-                Ok(act(to, 1.0, &r_des, -1.0))
-            }
-            Phase::Recover => {
-                let up = *self
-                    .hold_at
-                    .get_or_insert(ee + Vector3::z() * cfg.approach_height);
-                if ((ee - up).norm() < cfg.pos_tol && self.phase_steps >= cfg.open_steps)
-                    || timed_out
-                {
-                    self.goto(Phase::Plan);
-                }
-                Ok(act(up, cfg.slow, &orient, -1.0))
-            }
+        Ok(match self.phase {
+            Phase::Plan => self.plan_fixture(env, &s)?,
+            Phase::Approach => self.approach_fixture(&s),
+            Phase::Descend => self.descend_to_fixture(&s),
+            Phase::Close => self.close_on_fixture(&s),
+            Phase::Lift => self.actuate(&s),
+            Phase::Release => self.release_fixture(&s),
+            Phase::Retreat => self.retreat_from_fixture(&s),
+            Phase::Recover => self.recover_from_fixture(&s),
             _ => {
                 self.goto(Phase::Plan);
-                Ok(still(-1.0))
+                s.still(-1.0)
+            }
+        })
+    }
+
+    /// The point this phase holds to, fixed at its first action.
+    fn pin(&mut self, p: Point3<f64>) -> Point3<f64> {
+        *self.hold_at.get_or_insert(p)
+    }
+
+    /// Plan: done already if the joint is there; else where to take the handle or fin, from the body's boxes.
+    fn plan_fixture(&mut self, env: &Env, s: &FixtureStep) -> Result<Action, EvalError> {
+        if s.reached {
+            self.next_skill();
+            return Ok(s.still(-1.0));
+        }
+        let boxes = body_boxes(env, s.j.body);
+        let c0 = s
+            .r_ref
+            .column(0)
+            .xy()
+            .try_normalize(1e-6)
+            .unwrap_or_else(Vector2::y);
+        let (point, orient, out, yaw) = if s.j.hinge {
+            knob_hold(s, &boxes, c0)?
+        } else {
+            handle_hold(s, &boxes, c0)?
+        };
+        self.yaw = yaw;
+        self.fixture = Some(FixtureHold {
+            local: s.brot.inverse() * (point - s.bpos),
+            orient,
+            out,
+            start: None,
+            stage: 0,
+            home: s.ee,
+        });
+        self.goto(Phase::Approach);
+        Ok(s.still(-1.0))
+    }
+
+    /// Approach: line up in front of a handle (pitched, fingers at the bar's opening) or above a fin.
+    fn approach_fixture(&mut self, s: &FixtureStep) -> Action {
+        let (Some(g), Some(h)) = (s.grasp, s.hold.as_ref()) else {
+            self.goto(Phase::Plan);
+            return s.still(-1.0);
+        };
+        let cfg = &s.cfg;
+        let ee = s.ee;
+        let turned = angle_between(&s.r_cur, &s.orient) < cfg.yaw_tol * 2.0;
+        if h.orient.is_some() {
+            // In front of the handle, high first so the pitched hand clears the table's objects.
+            let pre = g + h.out * STANDOFF;
+            let far = (ee.xy() - pre.xy()).norm() > 0.02;
+            let wp = if far {
+                pre + Vector3::z() * cfg.approach_height
+            } else {
+                pre
+            };
+            if !far && (((ee - pre).norm() < cfg.pos_tol && turned) || s.timed_out) {
+                self.goto(Phase::Descend);
+            }
+            let wp = self.integrated(ee, wp);
+            s.act(wp, 1.0, &s.orient, s.span(FRONT_OPENING))
+        } else {
+            let pre = g + Vector3::z() * cfg.approach_height;
+            let wp = if ee.z < pre.z - 0.02 && (ee.xy() - pre.xy()).norm() > 0.02 {
+                Point3::new(ee.x, ee.y, pre.z)
+            } else {
+                pre
+            };
+            let xy_err = (ee.xy() - pre.xy()).norm();
+            if (turned && (xy_err < cfg.pos_tol || (s.settled && xy_err < 0.015))) || s.timed_out {
+                self.goto(Phase::Descend);
+            }
+            let wp = self.integrated(ee, wp);
+            s.act(wp, 1.0, &s.orient, -1.0)
+        }
+    }
+
+    /// Descend: slowly onto the grasp point, the fingers still held open around a handle's bar.
+    fn descend_to_fixture(&mut self, s: &FixtureStep) -> Action {
+        let (Some(g), Some(h)) = (s.grasp, s.hold.as_ref()) else {
+            self.goto(Phase::Plan);
+            return s.still(-1.0);
+        };
+        let cfg = &s.cfg;
+        let err = (s.ee - g).norm();
+        if err < cfg.fine_tol || (s.settled && self.phase_steps > 5 && err < 0.015) || s.timed_out {
+            self.goto(Phase::Close);
+        }
+        let gripper = if h.orient.is_some() {
+            s.span(FRONT_OPENING)
+        } else {
+            -1.0
+        };
+        let to = self.integrated(s.ee, g);
+        s.act(to, cfg.slow, &s.orient, gripper)
+    }
+
+    /// Close: hold the hand on the grasp point until the fingers stop, then note where the joint started.
+    fn close_on_fixture(&mut self, s: &FixtureStep) -> Action {
+        let cfg = &s.cfg;
+        let at = self.pin(s.grasp.unwrap_or(s.ee));
+        if (self.phase_steps >= cfg.close_steps && s.fingers_still)
+            || self.phase_steps >= 2 * cfg.close_steps
+        {
+            if let Some(h) = self.fixture.as_mut() {
+                h.start = Some((s.j.q, self.yaw, s.ee));
+            }
+            self.goto(Phase::Lift);
+        }
+        let to = self.integrated(s.ee, at);
+        s.act(to, cfg.slow, &s.orient, 1.0)
+    }
+
+    /// Actuate: drive the joint past the threshold (turn about a knob's axis, pull or push a drawer), or
+    /// start over if the hand slipped off.
+    fn actuate(&mut self, s: &FixtureStep) -> Action {
+        let (Some(g), Some(h)) = (s.grasp, s.hold.as_ref()) else {
+            self.fail_attempt();
+            return s.still(-1.0);
+        };
+        let cfg = &s.cfg;
+        if s.reached || self.phase_steps > 3 * cfg.phase_timeout {
+            self.goto(Phase::Release);
+            return s.still(1.0);
+        }
+        if (s.ee - g).norm() > 0.04 {
+            // The hand slipped off the handle or fin.
+            self.fail_attempt();
+            return s.still(-1.0);
+        }
+        let j = &s.j;
+        match h.start {
+            Some((q0, yaw0, p0)) if j.hinge => {
+                let dq = j.q + s.sign * 0.3 - q0;
+                self.yaw = yaw0 + dq * j.axis.z.signum();
+                let to = rotate_about(p0, j.anchor, j.axis, dq);
+                s.act(to, cfg.slow, &yawed(&s.r_ref, self.yaw), 1.0)
+            }
+            _ => {
+                // 5 cm ahead at full speed: the drawer's damping (50 N·s/m) sets the pace, not the hand.
+                let to = g + j.axis * s.sign * 0.05;
+                s.act(to, 1.0, &s.orient, 1.0)
             }
         }
+    }
+
+    /// Release: open the fingers where the hand is, until they stop.
+    fn release_fixture(&mut self, s: &FixtureStep) -> Action {
+        let cfg = &s.cfg;
+        let at = self.pin(s.ee);
+        if (self.phase_steps >= cfg.open_steps && s.fingers_still)
+            || self.phase_steps >= 2 * cfg.open_steps
+        {
+            self.goto(Phase::Retreat);
+        }
+        s.act(at, cfg.slow, &s.orient, -1.0)
+    }
+
+    /// Retreat: get clear of the fixture, then check the goal: on to the next skill, or another attempt.
+    fn retreat_from_fixture(&mut self, s: &FixtureStep) -> Action {
+        // Drawers: back off along the pull direction (the lower finger is under the bar), rise with
+        // the fingers turned down again, and go back to where the skill began, so that the next skill's
+        // straight approach does not sweep through the open drawer. Knobs: rise.
+        let (cfg, ee, hold) = (&s.cfg, s.ee, &s.hold);
+        let front = hold.as_ref().is_some_and(|h| h.orient.is_some());
+        let stage = hold.as_ref().map_or(1, |h| if front { h.stage } else { 1 });
+        let home = hold.as_ref().map_or(ee, |h| h.home);
+        let (to, r_des) = match (hold, stage) {
+            (Some(h), 0) => (self.pin(ee + h.out * (0.5 * cfg.retreat_height)), s.orient),
+            (_, 1) => (
+                self.pin(ee + Vector3::z() * cfg.approach_height),
+                yawed(&s.r_ref, self.yaw),
+            ),
+            _ => (
+                Point3::new(home.x, home.y, home.z.max(ee.z)),
+                yawed(&s.r_ref, self.yaw),
+            ),
+        };
+        // Near home is enough (the next approach goes on from there), but turned back fully: a pitched wrist
+        // left to the next approach can swing the arm into a bad posture.
+        let tol = if stage == 2 { 0.03 } else { cfg.pos_tol };
+        let there = (ee - to).norm() < tol || s.timed_out;
+        let turned = !front || angle_between(&s.r_cur, &r_des) < cfg.yaw_tol * 2.0 || s.timed_out;
+        if there && turned && front && stage < 2 {
+            if let Some(h) = self.fixture.as_mut() {
+                h.stage += 1;
+            }
+            self.goto(Phase::Retreat);
+        } else if there && turned {
+            if s.t.holds(s.j.q) {
+                self.next_skill();
+            } else {
+                self.fail_attempt();
+                if self.phase == Phase::Recover {
+                    self.goto(Phase::Plan);
+                }
+            }
+        }
+        s.act(to, 1.0, &r_des, -1.0)
+    }
+
+    /// Recover: rise clear of the fixture before planning again.
+    fn recover_from_fixture(&mut self, s: &FixtureStep) -> Action {
+        let cfg = &s.cfg;
+        let up = self.pin(s.ee + Vector3::z() * cfg.approach_height);
+        if ((s.ee - up).norm() < cfg.pos_tol && self.phase_steps >= cfg.open_steps) || s.timed_out {
+            self.goto(Phase::Plan);
+        }
+        s.act(up, cfg.slow, &s.orient, -1.0)
+    }
+}
+
+/// A knob's grasp point across its fin and the wrist yaw (the knob must turn about the vertical).
+fn knob_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, EvalError> {
+    let (j, no) = (&s.j, |why| {
+        unsupported(format!("turning {}, {why}", s.art.joint))
+    });
+    if j.axis.z.abs() < 0.9 {
+        return Err(no("whose axis is not vertical"));
+    }
+    let g = knob_grasp(boxes, j.anchor, j.axis, s.cfg.grasp.rim_depth)
+        .ok_or_else(|| no("whose body has no collision box"))?;
+    Ok((g.point, None, Vector3::zeros(), line_yaw(c0, g.across.xy())))
+}
+
+/// A drawer's handle, the pitched hand facing it, the pull direction and the wrist yaw (the drawer must
+/// slide horizontally).
+fn handle_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, EvalError> {
+    let (j, no) = (&s.j, |why| {
+        unsupported(format!("sliding {}, {why}", s.art.joint))
+    });
+    if (j.axis * s.sign).z.abs() > 0.3 {
+        return Err(no("whose axis is not horizontal"));
+    }
+    // The front is where the drawer opens to, whichever way this goal moves it.
+    let front = j.axis * goal_sign(JointGoal::Open.threshold(&s.art.category).unwrap_or(s.t));
+    let g = handle_point(boxes, front).ok_or_else(|| no("whose body has no collision box"))?;
+    let yaw = line_yaw(c0, front.xy());
+    Ok((g, Some(facing(&yawed(&s.r_ref, yaw), front)), front, yaw))
+}
+
+/// The expert cannot do `what`.
+fn unsupported(what: String) -> EvalError {
+    EvalError::Unsupported {
+        policy: "ScriptedExpert",
+        what,
     }
 }

@@ -8,34 +8,15 @@
 //! the drop point. A failed grasp (the object did not rise with the hand) or a drop re-plans, up to
 //! [`ExpertConfig::max_attempts`] times.
 //!
-//! It reads the simulator directly (`Observation::privileged`), returns one action per call, and can be made
-//! to fail on purpose with an [`ExpertFault`].
+//! It reads the simulator directly ([`Policy::act_privileged`], whose world must be a sim-libero [`Env`]),
+//! returns one action per call, and can be made to fail on purpose with an [`ExpertFault`].
 //!
 //! The goal suite's fixture atoms (`Open`/`Close` of a drawer region, `TurnOn`/`TurnOff` of a stove) are
 //! [`fixture`] skills: handle or knob fin and motion direction come from the joint (`xaxis`, `xanchor`, range)
 //! and the moving body's collision boxes, the stop from LIBERO's own threshold; `In(a, drawer region)` first
 //! opens the drawer ([`scene::skills_for`]).
 //!
-//! ## libero_goal, measured (2026-12-13, 2-core Intel Xeon, `probeact expert-eval --suite libero_goal
-//! --inits 0..10 --jobs 2`, release build; tasks 0 and 7 also on inits 0..50)
-//!
-//! | task | goal | before | after |
-//! |---|---|---|---|
-//! | 0 open the middle drawer | `Open` middle region | unsupported (error) | 10/10; 50/50 on 0..50, mean 78 actions |
-//! | 1 bowl on the stove | `On` | 9/10 | 9/10 |
-//! | 2 wine bottle on the cabinet | `On` | 10/10 | 10/10 |
-//! | 3 open the top drawer, bowl inside | `In` top region | 0/10 (drawer never opened) | 0/10: the drawer opens, then the bowl grasp fails |
-//! | 4 bowl on the cabinet | `On` | 10/10 | 10/10 |
-//! | 5 push the plate to the stove's front | `On` | unsupported (the plate has no collision geom) | unsupported |
-//! | 6 cream cheese in the bowl | `On` | 10/10 | 10/10 |
-//! | 7 turn on the stove | `TurnOn` | unsupported (error) | 10/10; 50/50 on 0..50, mean 111 actions |
-//! | 8 bowl on the plate | `On` | 5/10 | 5/10 |
-//! | 9 wine bottle on the rack | `On` | 10/10 | 10/10 |
-//!
-//! Task 3 fails after the drawer is open: the open top drawer overhangs the bowl (it stands partly under
-//! the drawer's bottom), and the hand coming down for a rim grasp meets the drawer or ends in a posture the
-//! controller cannot leave within the 300 actions. The pick-and-place rows are unchanged (same outcomes on
-//! the same episodes before and after).
+//! Measured success per suite and task, libero_goal's fixture tasks included, is in `eval/README.md`.
 
 mod articulate;
 mod config;
@@ -480,7 +461,8 @@ impl Policy for ScriptedExpert {
     fn act(&mut self, _obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
         Err(PolicyError::MissingInput {
             policy: "ScriptedExpert",
-            what: "privileged simulator state (Policy::act_privileged with a sim-libero Env)".into(),
+            what: "privileged simulator state (Policy::act_privileged with a sim-libero Env)"
+                .into(),
         })
     }
 
@@ -490,13 +472,14 @@ impl Policy for ScriptedExpert {
         _obs: &Observation<'_>,
         world: &dyn Privileged,
     ) -> Result<PolicyOutput, PolicyError> {
-        let env = world
-            .as_any()
-            .downcast_ref::<Env>()
-            .ok_or_else(|| PolicyError::MissingInput {
-                policy: "ScriptedExpert",
-                what: "a sim-libero Env as the privileged world".into(),
-            })?;
+        let env =
+            world
+                .as_any()
+                .downcast_ref::<Env>()
+                .ok_or_else(|| PolicyError::MissingInput {
+                    policy: "ScriptedExpert",
+                    what: "a sim-libero Env as the privileged world".into(),
+                })?;
         let a = self
             .step(env, &env.observation())
             .map_err(|e| e.into_policy_error("ScriptedExpert"))?;

@@ -1,8 +1,8 @@
 #![allow(clippy::unwrap_used)]
 
 use super::*;
-use crate::intervention::TrackRecord;
 use crate::intervention::CommandKind;
+use crate::intervention::TrackRecord;
 use nalgebra::{Matrix3, Vector3};
 use probeact_cbf::Zone;
 use probeact_fsm::Phase;

@@ -11,7 +11,7 @@
 //! The observation of a frame is the one the expert acted on; its action is what the expert returned.
 
 use super::config::{ACTION_DIM, CAMERAS, PROPRIO_DIM};
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom, Write};
@@ -236,7 +236,7 @@ impl DemoWriter {
             return Err(EvalError::Shape {
                 what: "demo episode".into(),
                 expected: "at least one frame".into(),
-                got: "0".into(),
+                got: Found::Count(0),
             });
         }
         let mut buf = Vec::with_capacity(frames.len() * record_bytes(self.header.image_size));
@@ -245,7 +245,7 @@ impl DemoWriter {
                 return Err(EvalError::Shape {
                     what: format!("frame {i} images"),
                     expected: format!("{img} bytes"),
-                    got: f.images.len().to_string(),
+                    got: Found::Count(f.images.len()),
                 });
             }
             for v in f.proprio.iter().chain(&f.action) {

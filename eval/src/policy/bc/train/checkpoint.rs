@@ -9,7 +9,7 @@ use super::super::file::{
 };
 use super::super::BcPolicy;
 use super::TrainLog;
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 use std::path::Path;
@@ -50,7 +50,7 @@ impl OptState {
             self.moments.remove(name).ok_or_else(|| EvalError::Shape {
                 what: format!("optimiser state of {name}"),
                 expected: "present in the checkpoint".into(),
-                got: "missing".into(),
+                got: Found::Missing,
             })
         })
     }

@@ -6,7 +6,7 @@ use super::super::dataset::DemoDataset;
 use super::super::norm::Normalizer;
 use super::super::tokenizer::Tokenizer;
 use super::super::TorchContext;
-use crate::error::EvalError;
+use crate::error::{EvalError, Found};
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -63,7 +63,11 @@ pub(crate) fn load(
         return Err(EvalError::Shape {
             what: "demonstration images".into(),
             expected: format!("{0}×{0} (the policy's image_size)", model.image_size),
-            got: format!("{size}×{size}"),
+            got: Found::Image {
+                width: size,
+                height: size,
+                bytes: None,
+            },
         });
     }
     // Episodes in (suite, task, demo) order, whatever order the collection's workers finished them in, so

@@ -18,6 +18,8 @@ use std::time::Instant;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
+#[cfg(test)]
+use crate::error::PolicyError;
 use crate::error::{BoxError, LoopError};
 use crate::intervention::{Perception, StepInput, StepRecord};
 use crate::policy::{Action, Observation, Policy, PolicyOutput, Privileged, WAIT_ACTION};
@@ -229,7 +231,15 @@ pub fn run_episode<E: Environment>(
         error: None,
     };
     let mut timing = Timing::default();
-    if let Err(e) = body(env, policy, &mut chain, config, observer, &mut ep, &mut timing) {
+    if let Err(e) = body(
+        env,
+        policy,
+        &mut chain,
+        config,
+        observer,
+        &mut ep,
+        &mut timing,
+    ) {
         ep.error = Some(e);
         ep.success = false;
     }
@@ -381,3 +391,6 @@ fn body<E: Environment>(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests;
