@@ -75,7 +75,7 @@ fn act(p: &mut BcPolicy, imgs: &Images, instruction: &str) -> PolicyOutput {
     let s = state();
     let obs = observation(&s, Some(imgs), "");
     p.act(&Observation {
-        instruction: instruction,
+        instruction,
         ..obs.clone()
     })
     .unwrap()
