@@ -1,7 +1,8 @@
 //! # probeact-tests: cross-crate integration tests of the method crates
 //!
-//! The tests in `tests/` drive `probeact-cbf`, `probeact-tracker`, `probeact-fsm` and `probeact-taskparse`
-//! together, in a closed loop, on a **named stand-in world**: a point-mass end effector and a Panda-like
+//! The tests in `tests/` drive the real ProbeAct chain (`probeact_loop::Intervention`, over `probeact-cbf`,
+//! `probeact-tracker`, `probeact-fsm`) and `probeact-taskparse` together, in a closed loop, on a **named
+//! stand-in world**: a point-mass end effector and a Panda-like
 //! gripper ([`world`]), **not a simulator**. The stand-in keeps the numbers the method's defaults are derived
 //! from (LIBERO's OSC scale of 0.05 m per action unit per 20 Hz step with per-component clipping, the
 //! Panda's finger speed and widths, the probe's 5 mm design noise with dropouts) and drops everything else
@@ -12,7 +13,7 @@
 //! |---|---|
 //! | [`world::World`], [`world::Probe`] | the stand-in world; the probe's stand-in (truth + seeded noise, dropouts) |
 //! | [`policy::PhantomPolicy`] | a scripted VLA stand-in caught in a memory trap, and its recovery assumption |
-//! | [`chain::ProbeAct`], [`chain::Gate`] | one intervention step through the four crates; when the filter may act |
+//! | [`chain::ProbeAct`], [`chain::Gate`] | the real `Intervention` on the stand-in's detections; when the filter may act (re-exported) |
 //! | [`chain::run`], [`chain::Episode`] | the closed loop and its per-step log |
 //! | [`scenes`] | the tabletop layouts the tests share |
 //!
@@ -58,6 +59,10 @@
 //! | `QpFilter`, 4 zones | 18.4–19.2 µs | 0.04 % |
 //! | `ClosedForm`, 4 zones | 0.51–0.68 µs | 0.001 % |
 //! | no zone (filter bypassed, the common case) | 0.64–0.66 µs | 0.001 % |
+//!
+//! Those medians were taken on the test crate's former copy of the chain. On the real `Intervention`
+//! (2026-12-20, same machine, load average about 3.1, one run): `QpFilter` 4 zones 20.7 µs, `ClosedForm`
+//! 0.61 µs, no zone 0.53 µs: the same within this machine's noise.
 //!
 //! DESIGN.md's target, ≤ 1 % of the policy's own step time, therefore holds for any policy whose step
 //! takes at least 1.9 ms with four zones binding, and 66 µs otherwise. No policy's step time has been

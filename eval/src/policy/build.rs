@@ -37,20 +37,21 @@ pub struct PolicyArgs {
     /// BcPolicy weights (default: the command's own, the shipped weights where it has them).
     #[arg(long)]
     pub weights: Option<PathBuf>,
-    /// `remote`: the server's endpoint.
-    #[arg(long, default_value = "http://127.0.0.1:8777/act")]
-    pub url: String,
-    /// `remote`: seconds one request may take, reply included.
-    #[arg(long, default_value_t = 30.0)]
-    pub timeout: f64,
-    /// `remote`: retries of a transient fault (refused, reset, timeout, HTTP 5xx/408/429), with backoff.
-    #[arg(long, default_value_t = 3)]
-    pub retries: u32,
+    /// `remote`: the server's endpoint (default `http://127.0.0.1:8777/act`, deploy.py's port).
+    #[arg(long)]
+    pub url: Option<String>,
+    /// `remote`: seconds one request may take, reply included (default 30).
+    #[arg(long)]
+    pub timeout: Option<f64>,
+    /// `remote`: retries of a transient fault (refused, reset, timeout, HTTP 5xx/408/429), with backoff
+    /// (default 3).
+    #[arg(long)]
+    pub retries: Option<u32>,
     /// `remote`: the camera resolution rendered and sent, pixels (OpenVLA-OFT's LIBERO client: 256).
     #[arg(long, default_value_t = REMOTE_IMAGE_SIZE)]
     pub image_size: u32,
     /// `remote`: the client's options as a TOML file (`RemoteVlaConfig`; camera names, chunk length,
-    /// rotation, backoff); `--url`, `--timeout` and `--retries` given on the command line override it.
+    /// rotation, backoff); `--url`, `--timeout` and `--retries`, when given, override it.
     #[arg(long)]
     pub remote_config: Option<PathBuf>,
     /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
@@ -79,9 +80,9 @@ impl PolicyArgs {
         Self {
             policy: kind,
             weights: None,
-            url: RemoteVlaConfig::default().url,
-            timeout: RemoteVlaConfig::default().timeout_s,
-            retries: RemoteVlaConfig::default().max_retries,
+            url: None,
+            timeout: None,
+            retries: None,
             image_size: REMOTE_IMAGE_SIZE,
             remote_config: None,
             expert_grasp_offset: None,
@@ -117,9 +118,15 @@ impl PolicyArgs {
             }
             None => RemoteVlaConfig::default(),
         };
-        c.url.clone_from(&self.url);
-        c.timeout_s = self.timeout;
-        c.max_retries = self.retries;
+        if let Some(url) = &self.url {
+            c.url.clone_from(url);
+        }
+        if let Some(t) = self.timeout {
+            c.timeout_s = t;
+        }
+        if let Some(r) = self.retries {
+            c.max_retries = r;
+        }
         c.validate()?;
         Ok(c)
     }
@@ -182,5 +189,38 @@ impl PolicyArgs {
                 image_size: Some(self.image_size),
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    /// Regression: the flags' defaults overwrote a `--remote-config` file's url, timeout and retries.
+    #[test]
+    fn remote_config_file_values_survive_flags_left_out() {
+        let dir = std::env::temp_dir().join(format!("probeact-build-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("remote.toml");
+        std::fs::write(
+            &file,
+            "url = \"http://10.0.0.7:9000/act\"\ntimeout_s = 4.0\nmax_retries = 7\n",
+        )
+        .unwrap();
+        let mut args = PolicyArgs::new(PolicyKind::Remote);
+        args.remote_config = Some(file.clone());
+        let c = args.remote_config().unwrap();
+        assert_eq!(
+            (c.url.as_str(), c.timeout_s, c.max_retries),
+            ("http://10.0.0.7:9000/act", 4.0, 7)
+        );
+        args.retries = Some(0);
+        assert_eq!(
+            args.remote_config().unwrap().max_retries,
+            0,
+            "a given flag wins"
+        );
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

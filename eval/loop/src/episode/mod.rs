@@ -133,10 +133,10 @@ pub struct StepView<'a> {
     pub output: &'a PolicyOutput,
     /// The chain's subtask when the step began.
     pub subtask: usize,
-    /// Privileged: the true position of that subtask's pick object before the action.
+    /// Privileged, when a chain runs: the true position of that subtask's pick object before the action.
     pub pick: Option<Point3<f64>>,
-    /// Privileged: true positions of the objects of interest before the action (empty without privileged
-    /// state, or when the world could not locate one).
+    /// Privileged, when a chain runs: true positions of the objects of interest before the action (empty
+    /// without a chain or privileged state, or when the world could not locate one).
     pub truth: &'a [Point3<f64>],
     /// The environment reported success after the action.
     pub success: bool,
@@ -318,7 +318,8 @@ fn body<E: Environment>(
                 (obs.ee, obs.gripper_width)
             };
             let subtask = chain.as_ref().map_or(0, |c| c.chain.subtask());
-            let (pick, truth) = match env.privileged() {
+            // Ground truth is for scoring the chain: a policy alone (a nominal evaluation) skips it.
+            let (pick, truth) = match env.privileged().filter(|_| chain.is_some()) {
                 Some(w) => {
                     let last = w.pick_count().saturating_sub(1);
                     (

@@ -6,7 +6,7 @@
 
 use super::json_numpy::encode_f64;
 use serde_json::Value;
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufReader, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -105,24 +105,10 @@ fn serve(mut stream: TcpStream, count: &AtomicUsize, halt: &AtomicBool, script: 
         return;
     };
     let mut reader = BufReader::new(clone);
-    let mut request_line = String::new();
-    if reader.read_line(&mut request_line).unwrap_or(0) == 0 {
-        return; // the wake-up connection of Drop, or a client that gave up before sending
-    }
-    let mut length = 0usize;
-    loop {
-        let mut line = String::new();
-        if reader.read_line(&mut line).unwrap_or(0) == 0 || line == "\r\n" {
-            break;
-        }
-        if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
-            length = v.trim().parse().unwrap_or(0);
-        }
-    }
-    let mut body = vec![0; length];
-    if reader.read_exact(&mut body).is_err() {
+    // None: the wake-up connection of Drop, or a client that gave up before sending.
+    let Some((request_line, _body)) = super::stand_in::read_request(&mut reader) else {
         return;
-    }
+    };
     let index = count.fetch_add(1, Ordering::SeqCst);
     let mut reply = &script[index.min(script.len() - 1)];
     if !request_line.starts_with("POST /act ") {

@@ -2,7 +2,7 @@
 //! answers every `POST` with what a handler makes of the request's JSON body. It is not OpenVLA-OFT; a test
 //! that uses it says so, and its handler decides how faithfully it answers as OpenVLA-OFT would.
 
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Write};
 use std::net::{TcpListener, TcpStream};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -71,28 +71,7 @@ fn serve(stream: TcpStream, handler: &Handler) {
         return;
     };
     let mut reader = BufReader::new(stream);
-    loop {
-        let mut request_line = String::new();
-        if reader.read_line(&mut request_line).unwrap_or(0) == 0 {
-            return;
-        }
-        let mut length = 0usize;
-        loop {
-            let mut line = String::new();
-            if reader.read_line(&mut line).unwrap_or(0) == 0 {
-                return;
-            }
-            if line == "\r\n" || line == "\n" {
-                break;
-            }
-            if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
-                length = v.trim().parse().unwrap_or(0);
-            }
-        }
-        let mut body = vec![0; length];
-        if reader.read_exact(&mut body).is_err() {
-            return;
-        }
+    while let Some((_request_line, body)) = read_request(&mut reader) {
         let (status, reply) = match serde_json::from_slice::<Value>(&body) {
             Ok(v) => handler(&v),
             Err(e) => (400, format!("\"bad request: {e}\"")),
@@ -106,4 +85,29 @@ fn serve(stream: TcpStream, handler: &Handler) {
             return;
         }
     }
+}
+
+/// Reads one HTTP/1.1 request: its request line (`POST /act HTTP/1.1`) and its body (`Content-Length`
+/// bytes). `None` when the client closed the connection or sent a short body.
+pub(crate) fn read_request(reader: &mut impl BufRead) -> Option<(String, Vec<u8>)> {
+    let mut request_line = String::new();
+    if reader.read_line(&mut request_line).unwrap_or(0) == 0 {
+        return None;
+    }
+    let mut length = 0usize;
+    loop {
+        let mut line = String::new();
+        if reader.read_line(&mut line).unwrap_or(0) == 0 {
+            return None;
+        }
+        if line == "\r\n" || line == "\n" {
+            break;
+        }
+        if let Some(v) = line.to_ascii_lowercase().strip_prefix("content-length:") {
+            length = v.trim().parse().unwrap_or(0);
+        }
+    }
+    let mut body = vec![0; length];
+    reader.read_exact(&mut body).ok()?;
+    Some((request_line, body))
 }
