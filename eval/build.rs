@@ -28,7 +28,14 @@ fn dir_from(var: &str, fallback: &[&str]) -> PathBuf {
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     let mujoco = dir_from("MUJOCO_DYNAMIC_LINK_DIR", &[".deps", "mujoco", "lib"]);
-    let torch = dir_from("LIBTORCH", &[".deps", "libtorch"]).join("lib");
+    let libtorch = dir_from("LIBTORCH", &[".deps", "libtorch"]);
+    // The version results headers record (`benchmark::header::libtorch_version`).
+    let version = libtorch.join("build-version");
+    println!("cargo:rerun-if-changed={}", version.display());
+    if let Ok(v) = std::fs::read_to_string(&version) {
+        println!("cargo:rustc-env=PROBEACT_LIBTORCH_VERSION={}", v.trim());
+    }
+    let torch = libtorch.join("lib");
     for dir in [mujoco, torch] {
         println!("cargo:rustc-link-arg=-Wl,-rpath,{}", dir.display());
         // Also puts the folder on the loader path cargo sets for `cargo test` / `cargo run`.

@@ -97,6 +97,48 @@ pub enum EvalError {
         /// What is wrong, and where in the file when known.
         reason: String,
     },
+    /// A weight or probe file's bytes do not match the sha256 recorded for it (beside it, in
+    /// `FILE.manifest.json`): the file was changed or damaged after it was made.
+    #[error("checksum mismatch: {path} has sha256 {found}, but {manifest} records {expected}")]
+    Checksum {
+        /// The checked file.
+        path: PathBuf,
+        /// The manifest that records its checksum.
+        manifest: PathBuf,
+        /// The recorded sha256.
+        expected: String,
+        /// The file's sha256.
+        found: String,
+    },
+    /// An existing results file belongs to another run: its header's fingerprint differs in `fields`.
+    #[error("{path} holds results of another run ({}); nothing was changed: use another --out, or rerun with the options that made it", .fields.join("; "))]
+    OtherRun {
+        /// The results file.
+        path: PathBuf,
+        /// Each differing field, `name: theirs → ours`.
+        fields: Vec<String>,
+    },
+    /// A run finished, every record written, but some episodes errored (exit code
+    /// [`EXIT_EPISODES_ERRORED`](crate::cli::EXIT_EPISODES_ERRORED)).
+    #[error("{errored} of {total} episodes errored (their records are in {path}; rerunning the same command retries them):\n{summary}")]
+    EpisodesErrored {
+        /// The results file.
+        path: PathBuf,
+        /// Errored records written by this run.
+        errored: usize,
+        /// Records written by this run.
+        total: usize,
+        /// The errors grouped by cause, one line per cause with its count.
+        summary: String,
+    },
+    /// The run was stopped by a signal after writing every record completed so far (exit code 128 + signal).
+    #[error("interrupted by {}: {hint}", crate::interrupt::signal_name(*.signal))]
+    Interrupted {
+        /// The signal number (SIGINT 2, SIGTERM 15).
+        signal: i32,
+        /// How to resume.
+        hint: String,
+    },
     /// An I/O error on a file.
     #[error("I/O error on {path}: {source}")]
     Io {

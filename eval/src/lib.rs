@@ -16,6 +16,9 @@
 //! | [`benchmark`] | the paired benchmark: episodes × arms, workers, resumable JSONL |
 //! | [`report`] | the paper's tables, CSVs and PNG plot from benchmark records |
 //! | [`cli`] | the `probeact` subcommands |
+//! | [`checksum`] | weight and probe files checked against the sha256 in their `FILE.manifest.json` |
+//! | [`output`] | outputs written under a temporary name and renamed when complete |
+//! | [`interrupt`] | SIGINT/SIGTERM: finish the record in flight, say how to resume, exit 130/143 |
 //! | [`error`] | [`EvalError`], which carries the loop's [`LoopError`] (= [`PolicyError`]) as `EvalError::Loop` |
 //!
 //! ## Measured figures
@@ -26,11 +29,14 @@
 //! `eval/README.md`, and `probeact expert-eval` reproduces them.
 
 pub mod benchmark;
+pub mod checksum;
 pub mod cli;
 pub mod episode;
 pub mod error;
+pub mod interrupt;
 pub mod kinematics;
 pub mod libero;
+pub mod output;
 pub mod policy;
 pub mod report;
 

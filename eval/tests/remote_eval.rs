@@ -113,11 +113,10 @@ fn eval(manifest: &Path, out: &Path, policy: &[&str]) {
 }
 
 fn records(path: &Path) -> Vec<EpisodeRecord> {
-    std::fs::read_to_string(path)
+    probeact_eval::benchmark::jsonl::read::<EpisodeRecord>(path)
         .unwrap()
-        .lines()
-        .filter(|l| !l.trim().is_empty())
-        .filter_map(|l| serde_json::from_str::<EpisodeRecord>(l).ok())
+        .records
+        .into_iter()
         .map(|mut r| {
             // Timing fields aside.
             r.wall_s = 0.0;

@@ -69,10 +69,11 @@ fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
 }
 
 fn read(p: &Path) -> Vec<EpisodeRecord> {
-    let mut v: Vec<EpisodeRecord> = std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .map(|l| strip(serde_json::from_str(l).unwrap()))
+    let mut v: Vec<EpisodeRecord> = probeact_eval::benchmark::jsonl::read(p)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        .records
+        .into_iter()
+        .map(strip)
         .collect();
     v.sort_by_key(EpisodeRecord::key);
     v
@@ -149,18 +150,18 @@ fn a_sigkilled_eval_resumes_without_loss_or_duplicates() {
     assert!(eval(&m, &reference, &[]).status().unwrap().success());
     let out = d.join("killed.jsonl");
     let mut child = eval(&m, &out, &[]).spawn().unwrap();
-    // Kill it once at least one record is on disk and before it finishes.
+    // Kill it once at least one record is on disk (after the header line) and before it finishes.
     let t0 = Instant::now();
     loop {
         let n = std::fs::read_to_string(&out).map_or(0, |s| s.lines().count());
-        if n >= 1 || t0.elapsed() > Duration::from_secs(120) {
+        if n >= 2 || t0.elapsed() > Duration::from_secs(120) {
             break;
         }
         std::thread::sleep(Duration::from_millis(50));
     }
     let _ = child.kill(); // SIGKILL on Unix
     let _ = child.wait();
-    let before = std::fs::read_to_string(&out).unwrap().lines().count();
+    let before = std::fs::read_to_string(&out).unwrap().lines().count() - 1;
     assert!(
         before < 6,
         "killed too late to test anything ({before} records)"

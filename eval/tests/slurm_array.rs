@@ -73,10 +73,11 @@ fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
 }
 
 fn read(p: &Path) -> Vec<EpisodeRecord> {
-    let mut v: Vec<EpisodeRecord> = std::fs::read_to_string(p)
+    let mut v: Vec<EpisodeRecord> = probeact_eval::benchmark::jsonl::read(p)
         .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-        .lines()
-        .map(|l| strip(serde_json::from_str(l).unwrap()))
+        .records
+        .into_iter()
+        .map(strip)
         .collect();
     v.sort_by_key(EpisodeRecord::key);
     v

@@ -165,13 +165,14 @@ impl KinematicFsm {
         self.placed.clear();
     }
 
-    /// Frames [`Detector::observe`] skipped because the end-effector or gripper width was not finite.
+    /// Frames [`Detector::observe`] skipped since the last reset (the episode) because the end-effector or
+    /// gripper width was not finite.
     #[must_use]
     pub fn skipped_frames(&self) -> u64 {
         self.skipped_frames
     }
 
-    /// Objects [`Detector::observe`] ignored because their position was not finite.
+    /// Objects [`Detector::observe`] ignored since the last reset because their position was not finite.
     #[must_use]
     pub fn skipped_objects(&self) -> u64 {
         self.skipped_objects
@@ -350,5 +351,7 @@ impl Detector for KinematicFsm {
         self.window.clear();
         self.disarmed = None;
         self.clear_blacklist();
+        self.skipped_frames = 0;
+        self.skipped_objects = 0;
     }
 }

@@ -189,3 +189,28 @@ fn without_a_known_target_a_premature_release_cannot_be_told_from_a_placement() 
     let ev = run(&premature_release(None).frames());
     assert_eq!(kinds(&ev), ["GraspConfirmed", "Placed"], "{ev:?}");
 }
+
+/// Issue 16 (per-episode state carried over to the next episode a worker ran; the bug was the tracker's ids,
+/// this guards the machine): after a reset a machine that has run other episodes reports exactly what a
+/// new one reports.
+#[test]
+fn a_reset_machine_behaves_as_a_new_one_whatever_ran_before() {
+    let scene = hard_empty().frames();
+    let mut fresh = KinematicFsm::default();
+    let alone = run_with(&mut fresh, &scene);
+    for before in [
+        pick_and_place(Some(PLATE_AT)).frames(),
+        hard_empty().frames(),
+    ] {
+        let mut fsm = KinematicFsm::default();
+        run_with(&mut fsm, &before);
+        fsm.reset();
+        assert_eq!(run_with(&mut fsm, &scene), alone);
+        assert_eq!(fsm.blacklist(), fresh.blacklist());
+        assert_eq!(fsm.placed_points(), fresh.placed_points());
+        assert_eq!(
+            (fsm.skipped_frames(), fsm.skipped_objects()),
+            (fresh.skipped_frames(), fresh.skipped_objects())
+        );
+    }
+}

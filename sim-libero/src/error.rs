@@ -14,6 +14,14 @@ pub enum SimError {
         /// The OS error.
         source: std::io::Error,
     },
+    /// A file could not be written (or its folder created).
+    #[error("cannot write {path}: {source}")]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// The OS error.
+        source: std::io::Error,
+    },
     /// An installed LIBERO or robosuite asset is missing.
     #[error("missing asset {path}: install the LIBERO data with `./setup.sh libero`")]
     MissingAsset {
@@ -164,6 +172,22 @@ pub enum SimError {
         /// The file.
         path: PathBuf,
         /// serde_json's message.
+        message: String,
+    },
+    /// An episode of a manifest file is out of range or inconsistent.
+    #[error("manifest {path}: episode {id} (entry {entry}, {task}), field {field}: {message}")]
+    ManifestEpisode {
+        /// The manifest file.
+        path: PathBuf,
+        /// The episode's id.
+        id: usize,
+        /// Its position in the file's `episodes`, from 0.
+        entry: usize,
+        /// `suite/task`, for people.
+        task: String,
+        /// The episode's field that is wrong (`level`, `seed`, `perturbation.light.color`, ...).
+        field: String,
+        /// What is wrong.
         message: String,
     },
     /// A configuration value is invalid.

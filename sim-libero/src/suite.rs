@@ -13,18 +13,24 @@ pub const NUM_INIT_STATES: usize = 50;
 /// The no-op wait action: zero motion, gripper open.
 pub const WAIT_ACTION: [f64; 7] = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0];
 
-/// A LIBERO suite.
+/// A LIBERO suite. Serialised as its LIBERO name ([`Suite::name`], what the command line takes); the
+/// variant names that files written before that carry (`"Spatial"`, …) still read.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Suite {
     /// `libero_spatial`.
+    #[serde(rename = "libero_spatial", alias = "Spatial")]
     Spatial,
     /// `libero_object`.
+    #[serde(rename = "libero_object", alias = "Object")]
     Object,
     /// `libero_goal`.
+    #[serde(rename = "libero_goal", alias = "Goal")]
     Goal,
     /// `libero_10`.
+    #[serde(rename = "libero_10", alias = "Ten")]
     Ten,
     /// `libero_90`.
+    #[serde(rename = "libero_90", alias = "Ninety")]
     Ninety,
 }
 
@@ -262,6 +268,33 @@ mod tests {
         assert_eq!(Suite::from_name("libero_10").unwrap(), Suite::Ten);
         assert_eq!(Suite::from_name("spatial").unwrap(), Suite::Spatial);
         assert!(Suite::from_name("libero_11").is_err());
+    }
+
+    /// Regression: a manifest spelt suites `"Spatial"` where the command line and every record say
+    /// `libero_spatial`. The serde form is now the LIBERO name, and the old spelling still reads.
+    #[test]
+    fn regression_suite_serialises_as_its_libero_name_and_reads_old_variant_names() {
+        let all = [
+            (Suite::Spatial, "Spatial"),
+            (Suite::Object, "Object"),
+            (Suite::Goal, "Goal"),
+            (Suite::Ten, "Ten"),
+            (Suite::Ninety, "Ninety"),
+        ];
+        for (s, old) in all {
+            let json = serde_json::to_string(&s).unwrap();
+            assert_eq!(json, format!("\"{}\"", s.name()));
+            assert_eq!(serde_json::from_str::<Suite>(&json).unwrap(), s);
+            assert_eq!(
+                serde_json::from_str::<Suite>(&format!("\"{old}\"")).unwrap(),
+                s
+            );
+            assert_eq!(Suite::from_name(s.name()).unwrap(), s);
+        }
+        // Only the exact spellings: the short forms `from_name` takes are for people, not files.
+        for bad in ["\"spatial\"", "\"LIBERO_SPATIAL\"", "\"libero_11\""] {
+            assert!(serde_json::from_str::<Suite>(bad).is_err(), "{bad}");
+        }
     }
 
     #[test]

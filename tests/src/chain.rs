@@ -97,6 +97,10 @@ impl<T: Tracker> Tracker for SeenTracker<T> {
         self.inner.tracks()
     }
 
+    fn clear_tracks(&mut self) {
+        self.inner.clear_tracks();
+    }
+
     fn reset(&mut self) {
         self.inner.reset();
     }

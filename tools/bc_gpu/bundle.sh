@@ -20,8 +20,8 @@ if [ "${REUSE_TRACE:-0}" != 1 ]; then
   trace_run() { strace -f -qq -e trace=openat -o "/tmp/bc_bundle.strace.$1" "${@:2}"; }
   trace_run demos /tmp/bc_bundle_probeact collect-demos --suite "$SUITE" \
     --tasks 0..10 --demos 1 --max-steps 1 --attempts 1 --out /tmp/bc_bundle_probe --quiet
-  /tmp/bc_bundle_probeact manifest --out /tmp/bc_bundle_manifest.json
-  trace_run bench /tmp/bc_bundle_probeact eval --manifest /tmp/bc_bundle_manifest.json --policy expert --oracle \
+  /tmp/bc_bundle_probeact manifest --out /tmp/bc_bundle_manifest.json --force
+  trace_run bench /tmp/bc_bundle_probeact eval --manifest /tmp/bc_bundle_manifest.json --force --policy expert --oracle \
     --max-steps 1 --jobs 2 --out /tmp/bc_bundle_eval.jsonl --quiet
 fi
 cat /tmp/bc_bundle.strace.demos /tmp/bc_bundle.strace.bench | grep -o "\"$ROOT/.deps/[^\"]*\"" | tr -d '"' | sort -u \
@@ -31,7 +31,7 @@ rm -f .bcdev/deps.tar.gz .bcdev/probeact .bcdev/libmujoco.so.*
 # The benchmark manifest travels too: `probeact manifest` draws background textures from the files in
 # assets/textures/, and the bundle holds only those the benchmark loads, so a manifest built on the device
 # would differ from this one.
-cp /tmp/bc_bundle_manifest.json .bcdev/manifest.json
+cp /tmp/bc_bundle_manifest.json --force .bcdev/manifest.json
 (cd .deps && tar cf /tmp/bc_bundle.tar -T /tmp/bc_bundle.files)
 xz -T2 -6 < /tmp/bc_bundle.tar > .bcdev/deps.tar.xz && rm /tmp/bc_bundle.tar
 xz -T2 -6 -c /tmp/bc_bundle_probeact > .bcdev/probeact.xz

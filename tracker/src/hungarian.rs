@@ -9,8 +9,10 @@ use crate::{Track, Tracker, TrackerConfig, TrackerError};
 /// within the gate ([`TrackerConfig::gate`]), spawn a fresh id for every unmatched detection, count a miss for
 /// every unmatched track and drop tracks that missed more than [`TrackerConfig::max_misses`] frames.
 ///
-/// Ids start at 0 and only increase; [`Tracker::reset`] forgets the tracks but not the counter, so an id
-/// held before a reset (say, in the state machine's blacklist) can never name a different object after it.
+/// Ids start at 0 and only increase within an episode: [`Tracker::clear_tracks`] (a new sub-task) forgets
+/// the tracks but not the counter, so an id held before (say, in the state machine's blacklist) can never
+/// name a different object after it; [`Tracker::reset`] (a new episode) restarts the counter at 0, so an
+/// episode's ids are the same whatever ran before it.
 /// Ids of detections spawned in the same frame are assigned in lexicographic order of their coordinates,
 /// so they do not depend on the order of the detection slice either.
 ///
@@ -54,7 +56,7 @@ impl HungarianTracker {
         &self.config
     }
 
-    /// Total non-finite detections skipped by [`Tracker::update`] since construction.
+    /// Non-finite detections skipped by [`Tracker::update`] since the last [`Tracker::reset`] (the episode).
     #[must_use]
     pub fn skipped_detections(&self) -> u64 {
         self.skipped
@@ -174,9 +176,15 @@ impl Tracker for HungarianTracker {
         &self.tracks
     }
 
-    fn reset(&mut self) {
-        // The id counter survives on purpose: ids are never reused (see the type's docs).
+    fn clear_tracks(&mut self) {
+        // The id counter survives on purpose: ids are never reused within an episode (see the type's docs).
         self.tracks.clear();
+    }
+
+    fn reset(&mut self) {
+        self.tracks.clear();
+        self.next_id = 0;
+        self.skipped = 0;
     }
 }
 
@@ -228,12 +236,30 @@ mod tests {
     }
 
     #[test]
-    fn reset_forgets_tracks_but_never_reuses_ids() {
+    fn clear_tracks_forgets_tracks_but_never_reuses_ids() {
         let mut t = HungarianTracker::default();
         t.update(&[p(0.0, 0.0, 0.9), p(0.3, 0.0, 0.9)]);
-        t.reset();
+        t.clear_tracks();
         assert!(t.tracks().is_empty());
         assert_eq!(ids(t.update(&[p(0.0, 0.0, 0.9)])), vec![2]);
+    }
+
+    /// Regression (issue 16): track ids carried over from the previous episode a worker ran, so a resumed
+    /// episode recorded `target_id` 0 where the uninterrupted run recorded 2.
+    #[test]
+    fn regression_reset_restarts_ids_so_an_episode_does_not_depend_on_its_predecessor() {
+        let frames = [
+            vec![p(0.0, 0.0, 0.9), p(0.3, 0.0, 0.9)],
+            vec![p(0.01, 0.0, 0.9)],
+        ];
+        let run = |t: &mut HungarianTracker| -> Vec<Vec<u64>> {
+            t.reset();
+            frames.iter().map(|f| ids(t.update(f))).collect()
+        };
+        let alone = run(&mut HungarianTracker::default());
+        let mut t = HungarianTracker::default();
+        t.update(&[p(1.0, 1.0, 1.0), p(2.0, 2.0, 2.0), p(3.0, 3.0, 3.0)]);
+        assert_eq!(run(&mut t), alone);
     }
 
     #[test]

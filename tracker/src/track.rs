@@ -35,7 +35,11 @@ pub trait Tracker {
     fn update(&mut self, detections: &[Point3<f64>]) -> &[Track];
     /// The tracks as of the last [`update`](Tracker::update), sorted by id.
     fn tracks(&self) -> &[Track];
-    /// Forgets every track (a new episode or sub-task).
+    /// A new sub-task within the episode: forgets every track, but an id held before (say, in the state
+    /// machine's blacklist of placed objects) never names another object after it.
+    fn clear_tracks(&mut self);
+    /// A new episode: forgets every track and restarts the ids, so an episode's ids do not depend on what
+    /// ran before it.
     fn reset(&mut self);
 }
 
@@ -46,6 +50,10 @@ impl<T: Tracker + ?Sized> Tracker for Box<T> {
 
     fn tracks(&self) -> &[Track] {
         (**self).tracks()
+    }
+
+    fn clear_tracks(&mut self) {
+        (**self).clear_tracks();
     }
 
     fn reset(&mut self) {

@@ -7,10 +7,14 @@
 //! | [`episode`] | [`run_arm`]: one episode of one arm |
 //! | [`truth`] | objects of interest and grasp-attempt scoring from the simulator |
 //! | [`pool`] | [`run_pool`]: worker threads with their own environment and policy |
-//! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file |
+//! | [`combine`] | several results files read as one run (`merge`, `report`) |
+//! | [`header`] | [`ResultsHeader`] and [`Fingerprint`]: which run a results file holds |
+//! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file that resumes only its own run |
 //! | [`trace`] | [`trace::Trace`]: per-step JSONL of one episode (`eval --trace`) |
 
+pub mod combine;
 pub mod episode;
+pub mod header;
 pub mod jsonl;
 pub mod pool;
 pub mod record;
@@ -18,6 +22,7 @@ pub mod trace;
 pub mod truth;
 
 pub use episode::{run_arm, run_arm_observed, EpisodeSpec, RunConfig, StepObserver};
+pub use header::{Fingerprint, ResultsHeader};
 pub use jsonl::Results;
 pub use pool::run_pool;
 pub use probeact_loop::StepView;

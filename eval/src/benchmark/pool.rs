@@ -11,6 +11,10 @@ use crate::error::EvalError;
 /// the error once, as [`EvalError::Worker`] with its index, and stops; the other workers go on, and the first
 /// such error is returned at the end, after every result that could be produced has reached `sink`. An error
 /// from `sink` stops the pool (workers finish their current job) and is returned.
+///
+/// Where the command [`install`](crate::interrupt::install)ed the signal handlers, a SIGINT or SIGTERM stops
+/// the pool between two results: the result being passed to `sink` completes, then the process ends through
+/// [`interrupt::stop_now`](crate::interrupt::stop_now) (jobs in progress are abandoned; they rerun on resume).
 pub fn run_pool<J, R, W>(
     jobs: Vec<J>,
     workers: usize,
@@ -51,7 +55,16 @@ where
         }
         drop(tx);
         let mut first_err = None;
-        for r in rx {
+        loop {
+            if let Some(signal) = crate::interrupt::pending() {
+                stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                crate::interrupt::stop_now(signal);
+            }
+            let r = match rx.recv_timeout(std::time::Duration::from_millis(100)) {
+                Ok(r) => r,
+                Err(mpsc::RecvTimeoutError::Timeout) => continue,
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            };
             match r {
                 Ok(r) => {
                     if let Err(e) = sink(r) {

@@ -146,6 +146,10 @@ pub struct EpisodeRecord {
     pub chain_us: f64,
     /// Mean wall time of one policy query, microseconds.
     pub policy_us: f64,
+    /// Where the images were rendered (the header's `renderer`, e.g. `egl/nvidia/Robosuite`; `none` without
+    /// cameras), so a run split over machines says which episodes ran where (absent in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub renderer: Option<String>,
 }
 
 /// A seen track within this distance of the true pick object is taken to be it, metres (the state machine's
@@ -196,6 +200,7 @@ impl EpisodeRecord {
             wall_s: 0.0,
             chain_us: 0.0,
             policy_us: 0.0,
+            renderer: None,
         }
     }
 

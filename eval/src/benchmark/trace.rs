@@ -2,7 +2,6 @@
 //! sent, beside the simulator's truth), for reading an episode step by step. `probeact eval --trace DIR`
 //! writes `DIR/ep<id>-<arm>.jsonl`.
 
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
@@ -82,16 +81,11 @@ impl Trace {
                 reason: reason.clone(),
             });
         }
-        let io = |source| EvalError::Io {
-            path: path.to_path_buf(),
-            source,
-        };
-        let tmp = path.with_extension("jsonl.tmp");
-        let mut f = std::fs::File::create(&tmp).map_err(io)?;
+        let mut f = crate::output::AtomicFile::create(path)?;
         for l in &self.lines {
-            writeln!(f, "{l}").map_err(io)?;
+            f.write_all(l.as_bytes())?;
+            f.write_all(b"\n")?;
         }
-        f.sync_all().map_err(io)?;
-        std::fs::rename(&tmp, path).map_err(io)
+        f.commit()
     }
 }

@@ -61,6 +61,7 @@ pub fn run(args: &BcEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
         .iter()
         .flat_map(|&i| tasks.iter().map(move |&t| (t, i)))
         .collect();
+    crate::checksum::verify_or_warn(&args.weights, "weight file")?;
     let (probe, _) = BcPolicy::load(&args.weights, tch::Device::Cpu)?;
     let size = probe.config().image_size as u32;
     drop(probe);

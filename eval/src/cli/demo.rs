@@ -13,16 +13,75 @@ use super::eval_cmd::{self, EvalArgs, PolicyArgs, PolicyKind};
 use super::report::{self, ReportArgs};
 use crate::error::EvalError;
 
-/// The shipped policy weights (f16, see `eval/weights/bc_spatial.safetensors.manifest.json`).
+/// The shipped policy weights in the checkout this binary was compiled from (f16, see
+/// `eval/weights/bc_spatial.safetensors.manifest.json`). For tests and `video`; `demo` finds the file at run
+/// time ([`find_shipped`]), so a binary copied elsewhere does not reach back into its build tree.
 pub const SHIPPED_WEIGHTS: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/weights/bc_spatial.safetensors"
 );
-/// The shipped probe for those weights.
+/// The shipped probe for those weights, in the checkout this binary was compiled from (see
+/// [`SHIPPED_WEIGHTS`]).
 pub const SHIPPED_PROBE: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/weights/probe_spatial.safetensors"
 );
+/// The shipped weight file's name, under [`SHIPPED_DIR`].
+pub const SHIPPED_WEIGHTS_FILE: &str = "bc_spatial.safetensors";
+/// The shipped probe file's name, under [`SHIPPED_DIR`].
+pub const SHIPPED_PROBE_FILE: &str = "probe_spatial.safetensors";
+/// Where the shipped files live, relative to the repository root.
+pub const SHIPPED_DIR: &str = "eval/weights";
+/// The folder holding the shipped files, when set: then the only place `demo` looks.
+pub const WEIGHTS_DIR_ENV: &str = "PROBEACT_WEIGHTS_DIR";
+
+/// A shipped file (`name` in [`SHIPPED_DIR`]), found at run time: `$PROBEACT_WEIGHTS_DIR/name` when
+/// `env_dir` (that variable's value) is given, else `A/eval/weights/name` for the nearest `A` among `cwd`
+/// and its ancestors, so that `demo` works from the repository root and from any folder inside it.
+///
+/// # Errors
+/// Every path looked at, in order, when none exists.
+pub fn find_shipped(
+    name: &str,
+    env_dir: Option<&Path>,
+    cwd: &Path,
+) -> Result<PathBuf, Vec<PathBuf>> {
+    let candidates: Vec<PathBuf> = match env_dir {
+        Some(d) => vec![d.join(name)],
+        None => cwd
+            .ancestors()
+            .map(|a| a.join(SHIPPED_DIR).join(name))
+            .collect(),
+    };
+    match candidates.iter().find(|p| p.is_file()) {
+        Some(p) => Ok(p.clone()),
+        None => Err(candidates),
+    }
+}
+
+/// [`find_shipped`] from the process's environment and current folder; the error says what it looked at
+/// and names `flag`, which gives the file directly.
+fn shipped(name: &str, flag: &str) -> Result<PathBuf, String> {
+    let env_dir = std::env::var_os(WEIGHTS_DIR_ENV).map(PathBuf::from);
+    let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
+    find_shipped(name, env_dir.as_deref(), &cwd)
+        .map_err(|looked| not_found(name, flag, env_dir.is_some(), &looked))
+}
+
+/// What [`shipped`] says when the file is nowhere.
+fn not_found(name: &str, flag: &str, from_env: bool, looked: &[PathBuf]) -> String {
+    let looked: Vec<String> = looked.iter().map(|p| p.display().to_string()).collect();
+    let how = if from_env {
+        format!("${WEIGHTS_DIR_ENV} is set, so only there")
+    } else {
+        format!("{SHIPPED_DIR}/ in the current folder and each folder above it")
+    };
+    format!(
+        "no shipped {name} found ({how}): looked at {}. Run from inside the repository, set \
+         {WEIGHTS_DIR_ENV} to the folder holding it, or pass {flag} FILE",
+        looked.join(", ")
+    )
+}
 
 /// Options of `demo`.
 #[derive(Debug, Clone, Args)]
@@ -36,18 +95,20 @@ pub struct DemoArgs {
     /// Output directory (results.jsonl, report.md, CSVs, plot); an existing run there is resumed.
     #[arg(long, default_value = "demo-out")]
     pub out: PathBuf,
-    /// Probe file (hidden-state layer in `--probe-layer`).
-    #[arg(long, default_value = SHIPPED_PROBE)]
-    pub probe: PathBuf,
+    /// Probe file (hidden-state layer in `--probe-layer`; default: the shipped
+    /// `eval/weights/probe_spatial.safetensors`, found in `$PROBEACT_WEIGHTS_DIR` or in the current folder or
+    /// one above it; without one the chain perceives through the simulator oracle).
+    #[arg(long)]
+    pub probe: Option<PathBuf>,
     /// Hidden-state layer the probe reads (default: the layer the probe file records).
     #[arg(long)]
     pub probe_layer: Option<usize>,
     /// Use the simulator oracle instead of the probe.
     #[arg(long)]
     pub oracle: bool,
-    /// The policy: `bc` (the shipped weights unless `--weights`), `expert` (the scripted expert with every
-    /// grasp point shifted by `--grasp-offset`, a deliberate phantom grasp; no hidden states, so the oracle
-    /// perceives) or `remote` (an OpenVLA-OFT deploy server at `--url`).
+    /// The policy: `bc` (the shipped weights unless `--weights`, found as the shipped probe is), `expert`
+    /// (the scripted expert with every grasp point shifted by `--grasp-offset`, a deliberate phantom grasp;
+    /// no hidden states, so the oracle perceives) or `remote` (an OpenVLA-OFT deploy server at `--url`).
     #[command(flatten)]
     pub policy: PolicyArgs,
     /// Expert only: the grasp-point shift, metres (`dx,dy,dz`), unless `--expert-grasp-offset` says otherwise.
@@ -95,7 +156,7 @@ pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest,
                 .take(per_category),
         );
     }
-    // A manifest's ids are positions (read_json checks it); the seeds keep their manifest values.
+    // The demo's ids are its positions 0, 1, 2, … (run order); the seeds keep their manifest values.
     for (i, e) in kept.iter_mut().enumerate() {
         e.id = i;
     }
@@ -115,17 +176,45 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     }
     };
     let expert = args.policy.policy == PolicyKind::Expert;
-    let weights = args.policy.weights_or(Some(Path::new(SHIPPED_WEIGHTS)))?;
-    if args.policy.policy == PolicyKind::Bc && !weights.exists() {
-        return Err(missing(&weights, "weights"));
+    let bc = args.policy.policy == PolicyKind::Bc;
+    // Only the files this run uses are looked for: `--policy expert` needs no weights, `--oracle` no probe.
+    let weights = match &args.policy.weights {
+        Some(w) if bc => Some(w.clone()),
+        None if bc => Some(
+            shipped(SHIPPED_WEIGHTS_FILE, "--weights").map_err(|reason| EvalError::Config {
+                field: "--weights".into(),
+                reason,
+            })?,
+        ),
+        _ => None,
+    };
+    if let Some(w) = weights.as_ref().filter(|w| !w.exists()) {
+        return Err(missing(w, "weights"));
     }
-    let oracle = args.oracle || expert || !args.probe.exists();
-    if oracle && !args.oracle && !expert {
-        eprintln!(
-            "NOTE: no probe at {}; the chain's perception is the simulator oracle for this run",
-            args.probe.display()
-        );
-    }
+    let probe = if args.oracle || expert {
+        None
+    } else if let Some(p) = &args.probe {
+        if p.exists() {
+            Some(p.clone())
+        } else {
+            eprintln!(
+                "NOTE: no probe at {}; the chain's perception is the simulator oracle for this run",
+                p.display()
+            );
+            None
+        }
+    } else {
+        match shipped(SHIPPED_PROBE_FILE, "--probe") {
+            Ok(p) => Some(p),
+            Err(why) => {
+                eprintln!(
+                    "NOTE: {why}; the chain's perception is the simulator oracle for this run"
+                );
+                None
+            }
+        }
+    };
+    let oracle = probe.is_none();
     std::fs::create_dir_all(&args.out).map_err(|source| EvalError::Io {
         path: args.out.clone(),
         source,
@@ -156,7 +245,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
     eval_cmd::run(&EvalArgs {
         manifest: manifest_path,
         policy: PolicyArgs {
-            weights: (args.policy.policy == PolicyKind::Bc).then_some(weights),
+            weights,
             expert_grasp_offset: expert.then(|| {
                 args.policy
                     .expert_grasp_offset
@@ -165,7 +254,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
             }),
             ..args.policy.clone()
         },
-        probe: (!oracle).then(|| args.probe.clone()),
+        probe,
         oracle,
         probe_layer: args.probe_layer,
         config: None,
@@ -185,6 +274,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         results: vec![results],
         out: args.out.clone(),
         table5: None,
+        mixed_renderers: false,
     })?;
     Ok(md)
 }
@@ -195,7 +285,8 @@ mod tests {
     use super::*;
 
     /// Regression: the filtered manifest kept the ids of the full one, and `read_json` refused it ("id 3
-    /// out of order") when `eval` loaded it.
+    /// out of order") when `eval` loaded it. (`read_json` now needs ids only unique; the demo numbers its
+    /// episodes 0, 1, 2, … all the same.)
     #[test]
     fn the_demo_manifest_reads_back_with_three_categories_on_different_tasks() {
         let m = demo_manifest(&DataPaths::from_env(), 2).unwrap();
@@ -217,5 +308,64 @@ mod tests {
         };
         let (a, b) = (tasks(Category::None), tasks(Category::Camera));
         assert!(a.iter().all(|t| !b.contains(t)), "{a:?} {b:?}");
+    }
+
+    /// Regression: the defaults of `--weights` and `--probe` were the build tree's absolute paths, compiled
+    /// in, so a binary run elsewhere read (or missed) another checkout's files. They are now found at run
+    /// time: `eval/weights/` in the current folder or the nearest one above it, or `$PROBEACT_WEIGHTS_DIR`.
+    #[test]
+    fn regression_demo_finds_shipped_files_at_run_time_from_any_folder_of_the_repo() {
+        let root = std::env::temp_dir().join(format!("probeact-demo-find-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&root);
+        let deep = root.join("a/b/c");
+        std::fs::create_dir_all(&deep).unwrap();
+        std::fs::create_dir_all(root.join(SHIPPED_DIR)).unwrap();
+        let file = root.join(SHIPPED_DIR).join(SHIPPED_WEIGHTS_FILE);
+        std::fs::write(&file, b"w").unwrap();
+        for cwd in [root.clone(), root.join("eval"), deep.clone()] {
+            assert_eq!(
+                find_shipped(SHIPPED_WEIGHTS_FILE, None, &cwd).unwrap(),
+                file,
+                "from {}",
+                cwd.display()
+            );
+        }
+        // Not shipped: every folder from the current one up is named, and the flag.
+        let looked = find_shipped(SHIPPED_PROBE_FILE, None, &deep).unwrap_err();
+        assert_eq!(looked.len(), deep.ancestors().count());
+        assert_eq!(looked[0], deep.join(SHIPPED_DIR).join(SHIPPED_PROBE_FILE));
+        let msg = not_found(SHIPPED_PROBE_FILE, "--probe", false, &looked);
+        assert!(
+            msg.contains(&looked[0].display().to_string())
+                && msg.contains(&looked[3].display().to_string())
+                && msg.contains("--probe FILE")
+                && msg.contains(WEIGHTS_DIR_ENV),
+            "{msg}"
+        );
+        // The variable, when set, is the only place looked at.
+        let elsewhere = root.join("elsewhere");
+        std::fs::create_dir_all(&elsewhere).unwrap();
+        assert_eq!(
+            find_shipped(SHIPPED_WEIGHTS_FILE, Some(&elsewhere), &deep).unwrap_err(),
+            vec![elsewhere.join(SHIPPED_WEIGHTS_FILE)]
+        );
+        std::fs::write(elsewhere.join(SHIPPED_WEIGHTS_FILE), b"w").unwrap();
+        assert_eq!(
+            find_shipped(SHIPPED_WEIGHTS_FILE, Some(&elsewhere), &deep).unwrap(),
+            elsewhere.join(SHIPPED_WEIGHTS_FILE)
+        );
+        std::fs::remove_dir_all(&root).unwrap();
+        // This checkout, from the folder cargo runs the tests in (eval/, a folder inside the repository).
+        let cwd = std::env::current_dir().unwrap();
+        for (name, compiled) in [
+            (SHIPPED_WEIGHTS_FILE, SHIPPED_WEIGHTS),
+            (SHIPPED_PROBE_FILE, SHIPPED_PROBE),
+        ] {
+            let found = find_shipped(name, None, &cwd).unwrap();
+            assert_eq!(
+                found.canonicalize().unwrap(),
+                Path::new(compiled).canonicalize().unwrap()
+            );
+        }
     }
 }

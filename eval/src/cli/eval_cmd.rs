@@ -2,7 +2,7 @@
 //! (episode, arm) written as it finishes; rerunning the same command resumes (see
 //! [`crate::benchmark::jsonl`]).
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -12,13 +12,16 @@ use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
+use crate::benchmark::header::{self, PolicyPrint, ProtocolPrint};
 use crate::benchmark::{
-    run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, PerceptionSource,
-    Results, RunConfig,
+    run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, Fingerprint,
+    PerceptionSource, Results, ResultsHeader, RunConfig,
 };
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
 use crate::policy::Policy;
+use crate::{checksum, output};
+use probeact_sim_libero::suite::NUM_WAIT_ACTIONS;
 
 pub use crate::policy::build::{PolicyArgs, PolicyKind};
 
@@ -163,6 +166,7 @@ pub struct EvalSummary {
 /// would run without complaint (every layer has the same width) and predict garbage, so a disagreement is an
 /// error; a file without a recorded layer needs the flag.
 pub fn resolve_probe_layer(path: &Path, flag: Option<usize>) -> Result<usize, EvalError> {
+    checksum::verify_or_warn(path, "probe file")?;
     let probe = TrainedProbe::load(path, tch::Device::Cpu)?;
     let recorded = probe.config().layer.map(|l| l as usize);
     match (recorded, flag) {
@@ -216,11 +220,168 @@ pub fn jobs(
         .collect()
 }
 
+/// The sha256s of the weight file (BcPolicy) and the probe file (probe perception), each verified against
+/// the manifest beside it first ([`checksum::verify_or_warn`]).
+fn checked_files(
+    args: &EvalArgs,
+    perception: PerceptionSource,
+) -> Result<(Option<String>, Option<String>), EvalError> {
+    let weights = match args.policy.policy {
+        PolicyKind::Bc => Some(checksum::verify_or_warn(
+            &args.policy.weights_or(None)?,
+            "weight file",
+        )?),
+        _ => None,
+    };
+    let probe = match (&args.probe, perception) {
+        (Some(p), PerceptionSource::Probe) => Some(checksum::verify_or_warn(p, "probe file")?),
+        _ => None,
+    };
+    Ok((weights, probe))
+}
+
+/// The fingerprint of this invocation's run (see [`crate::benchmark::header`]).
+#[allow(clippy::too_many_arguments)]
+fn fingerprint(
+    args: &EvalArgs,
+    manifest_sha256: String,
+    (weights_sha256, probe_sha256): (Option<String>, Option<String>),
+    config: &InterventionConfig,
+    perception: PerceptionSource,
+    probe_layer: usize,
+    arms: &[Arm],
+    run: &RunConfig,
+    image_size: Option<u32>,
+) -> Result<Fingerprint, EvalError> {
+    let url = match args.policy.policy {
+        PolicyKind::Remote => Some(args.policy.remote_config()?.url),
+        _ => None,
+    };
+    let renderer = match image_size {
+        Some(_) => format!(
+            "egl/{}/{}",
+            header::egl_vendor(),
+            if args.fast_render {
+                "Fast"
+            } else {
+                "Robosuite"
+            }
+        ),
+        None => "none".into(),
+    };
+    Ok(Fingerprint {
+        manifest_sha256,
+        policy: PolicyPrint {
+            kind: format!("{:?}", args.policy.policy).to_lowercase(),
+            weights_sha256,
+            url,
+            image_size,
+            expert_grasp_offset: match args.policy.policy {
+                PolicyKind::Expert => args.policy.expert_grasp_offset.clone(),
+                _ => None,
+            },
+        },
+        probe_sha256,
+        probe_layer: (perception == PerceptionSource::Probe).then_some(probe_layer),
+        perception,
+        intervention: serde_json::to_value(config).map_err(|e| EvalError::Config {
+            field: "--config".into(),
+            reason: format!("cannot record the config: {e}"),
+        })?,
+        protocol: ProtocolPrint {
+            actions_per_query: run.actions_per_query,
+            wait_actions: NUM_WAIT_ACTIONS,
+            max_steps: run.max_steps,
+            privileged_flush_target: run.privileged_flush_target,
+        },
+        arms: arms.to_vec(),
+        renderer,
+        mujoco: header::mujoco_version(),
+        libtorch: header::libtorch_version(),
+    })
+}
+
+/// Checks the options that have no meaning at zero.
+fn check_counts(args: &EvalArgs) -> Result<(), EvalError> {
+    if args.jobs == 0 {
+        return Err(EvalError::Config {
+            field: "--jobs".into(),
+            reason: "0 workers would run nothing: give at least 1".into(),
+        });
+    }
+    if args.max_steps == Some(0) {
+        return Err(EvalError::Config {
+            field: "--max-steps".into(),
+            reason: "0 policy actions would record every episode as a failure: give at least 1 (or leave it out for the suite's limit)".into(),
+        });
+    }
+    Ok(())
+}
+
+/// Checks every record against the manifest's episode of the same id: a record of another manifest (or
+/// another episode under the same id) is an error naming `path`.
+///
+/// # Errors
+/// [`EvalError::Format`] naming the file, the record's key and the field that differs.
+pub fn check_records(
+    records: &[EpisodeRecord],
+    manifest: &Manifest,
+    path: &Path,
+) -> Result<(), EvalError> {
+    let by_id: std::collections::HashMap<usize, &Episode> =
+        manifest.episodes.iter().map(|e| (e.id, e)).collect();
+    for r in records {
+        let bad = |what: String| EvalError::Format {
+            path: path.to_path_buf(),
+            reason: format!(
+                "the record of episode {} ({}) {what}: it is not a record of this manifest",
+                r.id,
+                r.arm.name()
+            ),
+        };
+        let Some(e) = by_id.get(&r.id) else {
+            return Err(bad("has an id the manifest does not list".into()));
+        };
+        let mine = [
+            ("suite", r.suite.clone(), e.suite.name().to_string()),
+            ("task", r.task.clone(), e.task.clone()),
+            ("init", r.init.to_string(), e.init_state.to_string()),
+            ("category", r.category.clone(), category_name(e.category)),
+            ("level", r.level.to_string(), e.level.to_string()),
+            ("seed", r.seed.to_string(), e.seed.to_string()),
+        ];
+        if let Some((field, got, want)) = mine.iter().find(|(_, a, b)| a != b) {
+            return Err(bad(format!(
+                "has {field} {got:?} where the manifest has {want:?}"
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The errors of `records` grouped by message, most frequent first: `  N × message` per line.
+pub fn errors_by_cause(records: &[EpisodeRecord]) -> String {
+    let mut counts: BTreeMap<&str, usize> = BTreeMap::new();
+    for e in records.iter().filter_map(|r| r.error.as_deref()) {
+        *counts.entry(e).or_default() += 1;
+    }
+    let mut v: Vec<(&str, usize)> = counts.into_iter().collect();
+    v.sort_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(b.0)));
+    v.iter().map(|(m, n)| format!("  {n} × {m}\n")).collect()
+}
+
 /// Runs the command.
+///
+/// # Errors
+/// Bad options and inputs before any episode runs (nothing is written then); [`EvalError::OtherRun`] for an
+/// `--out` of another run; [`EvalError::EpisodesErrored`] after every record is written when an episode
+/// errored.
 pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
+    check_counts(args)?;
     let manifest = Manifest::read_json(&args.manifest)?;
     // A task the installed data lacks is an error naming the manifest now, not an errored record per episode.
     manifest.check_tasks(&DataPaths::from_env(), &args.manifest)?;
+    let manifest_sha256 = checksum::sha256_file(&args.manifest)?;
     let arms = arms(&args.arms)?;
     let config = match &args.config {
         Some(p) => InterventionConfig::load(p)?,
@@ -242,17 +403,13 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
             })
         }
     };
-    if args.policy.policy == PolicyKind::Bc {
-        args.policy.weights_or(None)?;
-    }
+    // Checksums before anything is loaded from the files.
+    let files = checked_files(args, perception)?;
     let probe_layer = match (&args.probe, perception) {
         (Some(p), PerceptionSource::Probe) => resolve_probe_layer(p, args.probe_layer)?,
         _ => args.probe_layer.unwrap_or(0),
     };
     let shard = Shard::resolve(args.shard, args.shard_count)?;
-    let (mut results, old) = Results::open::<EpisodeRecord>(&args.out)?;
-    let done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
-    let todo = jobs(&manifest, &arms, shard, args.limit, &done);
     let run_config = RunConfig {
         max_steps: args.max_steps,
         actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
@@ -260,18 +417,76 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         perception,
         privileged_flush_target: true,
     };
+    // One policy built here, before anything is written: a bad weight file or remote config fails now.
+    let image_size = Worker::new(args, &config, 1)?.image_size;
+    let header = ResultsHeader {
+        probeact_results: header::RESULTS_FORMAT,
+        manifest: args.manifest.display().to_string(),
+        fingerprint: fingerprint(
+            args,
+            manifest_sha256,
+            files,
+            &config,
+            perception,
+            probe_layer,
+            &arms,
+            &run_config,
+            image_size,
+        )?,
+        code: header::code_version(),
+        renderers: Vec::new(),
+    };
+    if let Some(dir) = &args.trace {
+        output::check_writable_dir(dir)?;
+    }
+    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        output::check_writable_dir(dir)?;
+    }
+    let opened = Results::open_run(&args.out, &header, |r: &EpisodeRecord| r.error.is_none())?;
+    let (mut results, old) = (opened.results, opened.records);
+    check_records(&old, &manifest, &args.out)?;
+    if opened.repaired_bytes > 0 {
+        eprintln!(
+            "{}: dropped a torn last line ({} bytes: a record cut off by a kill; its episode reruns)",
+            args.out.display(),
+            opened.repaired_bytes
+        );
+    }
+    if !opened.retried.is_empty() {
+        eprintln!(
+            "{}: retrying {} errored episode(s):\n{}",
+            args.out.display(),
+            opened.retried.len(),
+            errors_by_cause(&opened.retried)
+        );
+    }
+    if let Some(code) = &opened.other_code {
+        eprintln!(
+            "warning: {} was written by {code}, this is {}; the run's fingerprint matches, so it is resumed",
+            args.out.display(),
+            header.code
+        );
+    }
+    let done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
+    let todo = jobs(&manifest, &arms, shard, args.limit, &done);
     let paths = DataPaths::from_env();
+    crate::interrupt::install()?;
+    crate::interrupt::set_hint(format!(
+        "every finished record is in {}; rerun the same command to resume",
+        args.out.display()
+    ));
     let bar = progress(todo.len(), "episodes", args.quiet);
     tch::set_num_threads(1);
     let mut written = Vec::new();
     let split = manifest.config.split.clone();
     let subtasks = 1;
+    let renderer = header.fingerprint.renderer.clone();
     let r = run_pool(
         todo,
         args.jobs,
         || Worker::new(args, &config, subtasks),
         |w, (ep, arm)| {
-            w.episode(
+            let mut rec = w.episode(
                 &paths,
                 &ep,
                 arm,
@@ -279,7 +494,9 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
                 &run_config,
                 args.fast_render,
                 args.trace.as_deref(),
-            )
+            );
+            rec.renderer = Some(renderer.clone());
+            rec
         },
         |rec: EpisodeRecord| {
             results.append(&rec)?;
@@ -297,6 +514,19 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     bar.finish_and_clear();
     r?;
     print!("{}", summary(&written, old.len(), results.path()));
+    let errored: Vec<EpisodeRecord> = written
+        .iter()
+        .filter(|r| r.error.is_some())
+        .cloned()
+        .collect();
+    if !errored.is_empty() {
+        return Err(EvalError::EpisodesErrored {
+            path: args.out.clone(),
+            errored: errored.len(),
+            total: written.len(),
+            summary: errors_by_cause(&errored),
+        });
+    }
     Ok(EvalSummary {
         written,
         resumed: old.len(),

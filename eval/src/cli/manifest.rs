@@ -35,9 +35,24 @@ pub struct ManifestArgs {
     /// Start of the seed stream.
     #[arg(long)]
     pub base_seed: Option<u64>,
-    /// Output file.
+    /// Output file (missing folders are created). An existing file is refused unless `--force`.
     #[arg(long)]
     pub out: PathBuf,
+    /// Overwrite an existing `--out`.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// The names `--categories` takes, in LIBERO-plus's table order, then `none`.
+fn category_names() -> Vec<String> {
+    Category::PERTURBED
+        .iter()
+        .chain(&[Category::None])
+        .map(|c| match serde_json::to_value(c) {
+            Ok(serde_json::Value::String(s)) => s,
+            _ => format!("{c:?}"),
+        })
+        .collect()
 }
 
 /// Builds the manifest's config from the options.
@@ -72,7 +87,10 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
                 serde_json::from_value(serde_json::Value::String(n.trim().to_string())).map_err(
                     |_| EvalError::Config {
                         field: "--categories".into(),
-                        reason: format!("unknown category {n:?}"),
+                        reason: format!(
+                            "unknown category {n:?} (expected {})",
+                            category_names().join(", ")
+                        ),
                     },
                 )
             })
@@ -94,8 +112,11 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
     Ok(c)
 }
 
-/// Runs the command: builds, writes, prints a one-line summary.
+/// Runs the command: builds, writes, prints a one-line summary. An existing `--out` is an error (nothing
+/// is built or written) unless `--force`: results record the manifest file's sha256, so overwriting the
+/// manifest of a run in progress would orphan its records.
 pub fn run(args: &ManifestArgs) -> Result<Manifest, EvalError> {
+    refuse_existing(args)?;
     let c = config(args)?;
     let paths = DataPaths::from_env();
     let inputs = ManifestInputs::from_data(&paths, &c.suites)?;
@@ -110,4 +131,91 @@ pub fn run(args: &ManifestArgs) -> Result<Manifest, EvalError> {
         args.out.display()
     );
     Ok(m)
+}
+
+/// `--out` exists and `--force` is not given.
+fn refuse_existing(args: &ManifestArgs) -> Result<(), EvalError> {
+    if args.force || !args.out.exists() {
+        return Ok(());
+    }
+    Err(EvalError::Config {
+        field: "--out".into(),
+        reason: format!(
+            "{} already exists; pass --force to overwrite it, or choose another --out",
+            args.out.display()
+        ),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn args(out: PathBuf) -> ManifestArgs {
+        ManifestArgs {
+            scale: "default".into(),
+            suites: Vec::new(),
+            per_category: None,
+            nominal: 0,
+            categories: Vec::new(),
+            split: "eval".into(),
+            base_seed: None,
+            out,
+            force: false,
+        }
+    }
+
+    /// Regression: `manifest --out` silently replaced an existing file (the manifest of a run, whose
+    /// records then named a manifest that no longer exists).
+    #[test]
+    fn regression_manifest_refuses_to_overwrite_out_without_force() {
+        let dir =
+            std::env::temp_dir().join(format!("probeact-manifest-cli-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("m.json");
+        std::fs::write(&out, "keep me").unwrap();
+        let e = run(&args(out.clone())).unwrap_err().to_string();
+        assert!(
+            e.contains(&out.display().to_string()) && e.contains("--force"),
+            "{e}"
+        );
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+        let forced = ManifestArgs {
+            force: true,
+            ..args(out.clone())
+        };
+        assert!(refuse_existing(&forced).is_ok());
+        assert!(refuse_existing(&args(dir.join("new.json"))).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Regression: an unknown `--categories` value said only "unknown category"; it now lists the names.
+    #[test]
+    fn regression_unknown_category_lists_the_valid_names() {
+        let a = ManifestArgs {
+            categories: vec!["camera".into(), "weather".into()],
+            ..args(PathBuf::from("unused.json"))
+        };
+        let e = config(&a).unwrap_err().to_string();
+        assert!(e.contains("\"weather\""), "{e}");
+        for name in [
+            "camera",
+            "robot_init",
+            "language",
+            "light",
+            "background",
+            "sensor_noise",
+            "layout",
+            "none",
+        ] {
+            assert!(e.contains(name), "{name} missing from: {e}");
+        }
+        // Every listed name is accepted.
+        let a = ManifestArgs {
+            categories: category_names(),
+            ..args(PathBuf::from("unused.json"))
+        };
+        assert_eq!(config(&a).unwrap().episodes_per_task.len(), 8);
+    }
 }

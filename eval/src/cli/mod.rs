@@ -17,9 +17,27 @@ pub mod video;
 
 use clap::{Parser, Subcommand};
 
+/// Exit status of a run that finished and wrote every record, but in which some episode errored.
+pub const EXIT_EPISODES_ERRORED: u8 = 3;
+
+/// The exit status for an error: [`EXIT_EPISODES_ERRORED`] (3) when a run finished with errored episodes,
+/// 128 + the signal (130 SIGINT, 143 SIGTERM) when a signal stopped it, 1 for any other error. Usage errors
+/// exit 2 (clap's).
+pub fn exit_code(e: &crate::EvalError) -> u8 {
+    match e {
+        crate::EvalError::EpisodesErrored { .. } => EXIT_EPISODES_ERRORED,
+        crate::EvalError::Interrupted { signal, .. } => crate::interrupt::exit_code(*signal),
+        _ => 1,
+    }
+}
+
+const EXIT_STATUS: &str = "Exit status: 0 success; 1 error (nothing of the failed step written); 2 usage; \
+3 a run finished with errored episodes (every record written; rerun to retry them); 130/143 stopped by \
+SIGINT/SIGTERM after the record in flight (rerun to resume).";
+
 /// ProbeAct-rs: training-free failure recovery for VLA policies.
 #[derive(Debug, Parser)]
-#[command(name = "probeact", version, about)]
+#[command(name = "probeact", version, about, after_help = EXIT_STATUS)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]

@@ -204,6 +204,7 @@ pub fn run(args: &CollectProbeDataArgs) -> Result<CollectSummary, EvalError> {
     let (shape, policy_meta) = match args.policy.policy {
         PolicyKind::Bc => {
             let weights = args.policy.weights_or(None)?;
+            crate::checksum::verify_or_warn(&weights, "weight file")?;
             let (probe, header) = BcPolicy::load(&weights, tch::Device::Cpu)?;
             let c = probe.config().clone();
             let (sha, weight_bytes) = sha256_file(&weights)?;

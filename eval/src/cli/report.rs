@@ -1,12 +1,12 @@
 //! `probeact report`: the tables, CSVs and plot of [`crate::report`] from one or more results files of
 //! `probeact eval`, merged.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 
-use crate::benchmark::{Arm, EpisodeRecord};
+use crate::benchmark::combine::{combine, renderer_section, Combined};
+use crate::benchmark::EpisodeRecord;
 use crate::error::EvalError;
 use crate::report::{report_with, ReportOptions};
 
@@ -22,61 +22,27 @@ pub struct ReportArgs {
     /// Table 5's CSV from `train-probe --sweep`, included verbatim.
     #[arg(long)]
     pub table5: Option<PathBuf>,
+    /// Combine files whose fingerprints differ only in the renderer (a run split over a GPU and a CPU
+    /// machine); the report then says which episodes ran where.
+    #[arg(long)]
+    pub mixed_renderers: bool,
 }
 
-/// Reads one results file, one record per non-empty line. Unlike the writer's resumable open, it never
-/// creates or repairs the file: a report reads, it does not write into its inputs.
+/// Reads one results file's records without changing it (a report reads, it does not write into its inputs).
 ///
 /// # Errors
-/// [`EvalError::Io`] naming the file; [`EvalError::Format`] naming the file and line.
+/// As [`jsonl::read`](crate::benchmark::jsonl::read): [`EvalError::Io`] naming the file; [`EvalError::Format`]
+/// naming the file and line.
 pub fn read_results(path: &Path) -> Result<Vec<EpisodeRecord>, EvalError> {
-    let text = std::fs::read_to_string(path).map_err(|source| EvalError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
-    let mut out = Vec::new();
-    let last = text.lines().count();
-    for (i, line) in text.lines().enumerate() {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let torn = i + 1 == last && !text.ends_with('\n');
-        out.push(serde_json::from_str(line).map_err(|e| EvalError::Format {
-            path: path.to_path_buf(),
-            reason: if torn {
-                format!("line {}: {e} (a torn last line: rerun the same `probeact eval` to repair and finish it)", i + 1)
-            } else {
-                format!("line {}: {e}", i + 1)
-            },
-        })?);
-    }
-    Ok(out)
+    Ok(crate::benchmark::jsonl::read(path)?.records)
 }
 
-/// Reads and merges `paths`.
+/// Reads `paths` as one run ([`combine`]): their fingerprints must agree.
 ///
 /// # Errors
-/// As [`read_results`]; [`EvalError::Format`] naming both files and the key of a duplicate (id, arm).
-pub fn merge(paths: &[PathBuf]) -> Result<Vec<EpisodeRecord>, EvalError> {
-    let mut seen: BTreeMap<(usize, Arm), &Path> = BTreeMap::new();
-    let mut all = Vec::new();
-    for path in paths {
-        for r in read_results(path)? {
-            if let Some(first) = seen.insert(r.key(), path) {
-                return Err(EvalError::Format {
-                    path: path.clone(),
-                    reason: format!(
-                        "duplicate record (id {}, arm {}), already in {}",
-                        r.id,
-                        r.arm.name(),
-                        first.display()
-                    ),
-                });
-            }
-            all.push(r);
-        }
-    }
-    Ok(all)
+/// As [`combine`].
+pub fn merge(paths: &[PathBuf], mixed_renderers: bool) -> Result<Combined, EvalError> {
+    combine(paths, mixed_renderers)
 }
 
 /// Runs `report`: writes the files, prints the Markdown and returns it.
@@ -84,9 +50,10 @@ pub fn merge(paths: &[PathBuf]) -> Result<Vec<EpisodeRecord>, EvalError> {
 /// # Errors
 /// As [`merge`] and [`report_with`].
 pub fn run(args: &ReportArgs) -> Result<String, EvalError> {
-    let records = merge(&args.results)?;
+    let records = merge(&args.results, args.mixed_renderers)?.records;
     let options = ReportOptions {
         table5: args.table5.clone(),
+        notes: renderer_section(&records).unwrap_or_default(),
         ..ReportOptions::default()
     };
     let summary = report_with(&records, &args.out, &options)?;
@@ -105,7 +72,8 @@ pub fn run(args: &ReportArgs) -> Result<String, EvalError> {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::benchmark::{EpisodeSpec, PerceptionSource};
+    use crate::benchmark::header::{code_version, sample_fingerprint, RESULTS_FORMAT};
+    use crate::benchmark::{Arm, EpisodeSpec, PerceptionSource, ResultsHeader};
 
     fn synthetic(id: usize, arm: Arm, success: bool) -> EpisodeRecord {
         let spec = EpisodeSpec {
@@ -130,9 +98,17 @@ mod tests {
         }
     }
 
+    /// A results file's text: a header, then the records.
     fn jsonl(rs: &[EpisodeRecord]) -> String {
-        rs.iter()
-            .map(|r| serde_json::to_string(r).unwrap() + "\n")
+        let h = ResultsHeader {
+            probeact_results: RESULTS_FORMAT,
+            manifest: "m.json".into(),
+            fingerprint: sample_fingerprint(),
+            code: code_version(),
+            renderers: Vec::new(),
+        };
+        std::iter::once(serde_json::to_string(&h).unwrap() + "\n")
+            .chain(rs.iter().map(|r| serde_json::to_string(r).unwrap() + "\n"))
             .collect()
     }
 
@@ -151,6 +127,7 @@ mod tests {
             results: vec![a.clone(), b.clone()],
             out: dir.join("out"),
             table5: None,
+            mixed_renderers: false,
         };
         let md = run(&args).unwrap();
         assert!(
@@ -168,12 +145,32 @@ mod tests {
         assert!(e.contains("duplicate record (id 0, arm baseline)"), "{e}");
         // A malformed line is named; a missing file is an I/O error, and is not created.
         std::fs::write(&b, jsonl(&pa) + "{\"id\": 3").unwrap();
-        let e = merge(&[b]).unwrap_err().to_string();
-        assert!(e.contains("line 6") && e.contains("torn"), "{e}");
+        let e = merge(std::slice::from_ref(&b), false)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("b.jsonl") && e.contains("torn"), "{e}");
+        // Regression (issue 16): an empty file said "invalid config `records`" without naming it.
+        std::fs::write(&b, "").unwrap();
+        let e = merge(&[b], false).unwrap_err().to_string();
+        assert!(
+            e.contains("b.jsonl") && e.contains("no episode records"),
+            "{e}"
+        );
+        // Files of two runs are refused, naming the file and the field.
+        let mut other = jsonl(&pa);
+        other = other.replacen("\"max_steps\":30", "\"max_steps\":600", 1);
+        std::fs::write(dir.join("c.jsonl"), other).unwrap();
+        let e = merge(&[a.clone(), dir.join("c.jsonl")], false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("c.jsonl") && e.contains("protocol.max_steps: 600 → 30"),
+            "{e}"
+        );
         let missing = dir.join("missing.jsonl");
         assert!(
             matches!(
-                merge(std::slice::from_ref(&missing)),
+                merge(std::slice::from_ref(&missing), false),
                 Err(EvalError::Io { .. })
             ) && !missing.exists()
         );

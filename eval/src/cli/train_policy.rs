@@ -7,7 +7,6 @@ use crate::policy::bc::file::WeightDtype;
 use crate::policy::bc::train::{train_bc, TrainLog, TrainPaths};
 use crate::policy::bc::{BcConfig, BcTrainConfig, TrainDevice};
 use clap::Args;
-use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -87,15 +86,13 @@ fn read_json<T: serde::de::DeserializeOwned + Default>(
 
 /// sha256 (hex) and size of a file.
 pub fn sha256_file(p: &Path) -> Result<(String, u64), EvalError> {
-    let bytes = std::fs::read(p).map_err(|source| EvalError::Io {
-        path: p.to_path_buf(),
-        source,
-    })?;
-    let hex = Sha256::digest(&bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect();
-    Ok((hex, bytes.len() as u64))
+    let size = std::fs::metadata(p)
+        .map_err(|source| EvalError::Io {
+            path: p.to_path_buf(),
+            source,
+        })?
+        .len();
+    Ok((crate::checksum::sha256_file(p)?, size))
 }
 
 /// Runs the training and writes the weights and the manifest.
@@ -178,7 +175,7 @@ pub fn run(args: &TrainPolicyArgs) -> Result<(), EvalError> {
         "train_l1": last.as_ref().map(|l| l.train_l1),
         "val_l1": last.as_ref().and_then(|l| l.val_l1),
     });
-    policy.save(&args.out, dtype, meta.clone())?;
+    crate::output::save_atomic(&args.out, |tmp| policy.save(tmp, dtype, meta.clone()))?;
     let (sha256, size) = sha256_file(&args.out)?;
     let manifest = serde_json::json!({
         "file": args.out.file_name().map(|n| n.to_string_lossy().into_owned()),
@@ -197,12 +194,9 @@ pub fn run(args: &TrainPolicyArgs) -> Result<(), EvalError> {
         "train_seconds": report.train_seconds,
         "history": report.history,
     });
-    let mp = PathBuf::from(format!("{}.manifest.json", args.out.display()));
+    let mp = crate::checksum::manifest_path(&args.out);
     let text = serde_json::to_string_pretty(&manifest).unwrap_or_default();
-    std::fs::write(&mp, text + "\n").map_err(|source| EvalError::Io {
-        path: mp.clone(),
-        source,
-    })?;
+    crate::output::write_atomic(&mp, (text + "\n").as_bytes())?;
     println!(
         "{}: {size} bytes, sha256 {sha256}; manifest {}",
         args.out.display(),

@@ -281,7 +281,22 @@ fn train_channel(
         "val_frames": report.val_frames,
         "epochs": report.history.len(),
     });
-    probe.save(out, meta)?;
+    crate::output::save_atomic(out, |tmp| Ok(probe.save(tmp, meta.clone())?))?;
+    // The checksum every loader verifies (crate::checksum), with what made the file.
+    let (sha256, size) = super::train_policy::sha256_file(out)?;
+    let manifest = serde_json::json!({
+        "file": out.file_name().map(|n| n.to_string_lossy().into_owned()),
+        "sha256": sha256,
+        "size_bytes": size,
+        "channel": ch,
+        "command": meta["command"],
+        "seed": args.seed,
+        "data": meta["data"],
+        "held_out": meta["held_out"],
+        "val": meta["val"],
+    });
+    let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
+    crate::output::write_atomic(&crate::checksum::manifest_path(out), text.as_bytes())?;
     Ok(ChannelResult {
         layer: ch.layer,
         pooling: ch.pooling,
@@ -383,8 +398,7 @@ pub fn run(args: &TrainProbeArgs) -> Result<Vec<SweepRow>, EvalError> {
                 ("table5.csv", table::csv(&rows)),
                 ("table5.md", table::markdown(&rows)),
             ] {
-                let p = dir.join(name);
-                std::fs::write(&p, text).map_err(|source| EvalError::Io { path: p, source })?;
+                crate::output::write_atomic(&dir.join(name), text.as_bytes())?;
             }
         }
     }

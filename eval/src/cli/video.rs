@@ -205,6 +205,7 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     let probe: Box<dyn Probe> = if oracle {
         Box::new(FixedProbe::default())
     } else {
+        crate::checksum::verify_or_warn(&probe_path, "probe file")?;
         Box::new(TrainedProbe::load(&probe_path, tch::Device::Cpu)?)
     };
     let mut chain = from_config(probe, &config, 1)?;

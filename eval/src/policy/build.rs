@@ -51,9 +51,13 @@ pub struct PolicyArgs {
     #[arg(long, default_value_t = REMOTE_IMAGE_SIZE)]
     pub image_size: u32,
     /// `remote`: the client's options as a TOML file (`RemoteVlaConfig`; camera names, chunk length,
-    /// rotation, backoff); `--url`, `--timeout` and `--retries`, when given, override it.
+    /// rotation, backoff); `--url`, `--timeout`, `--retries` and `--secret-file`, when given, override it.
     #[arg(long)]
     pub remote_config: Option<PathBuf>,
+    /// `remote`: a file holding the server's shared secret (`server.py --secret_file`), sent as the
+    /// `X-ProbeAct-Secret` header on every request (`RemoteVlaConfig::secret_file`).
+    #[arg(long)]
+    pub secret_file: Option<PathBuf>,
     /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub expert_grasp_offset: Option<Vec<f64>>,
@@ -85,6 +89,7 @@ impl PolicyArgs {
             retries: None,
             image_size: REMOTE_IMAGE_SIZE,
             remote_config: None,
+            secret_file: None,
             expert_grasp_offset: None,
         }
     }
@@ -127,6 +132,9 @@ impl PolicyArgs {
         if let Some(r) = self.retries {
             c.max_retries = r;
         }
+        if let Some(f) = &self.secret_file {
+            c.secret_file = Some(f.clone());
+        }
         c.validate()?;
         Ok(c)
     }
@@ -154,6 +162,7 @@ impl PolicyArgs {
                         ),
                     ));
                 }
+                crate::checksum::verify_or_warn(&path, "weight file")?;
                 let (mut p, _) = BcPolicy::load(&path, tch::Device::Cpu)?;
                 let size = p.config().image_size as u32;
                 if let Some(layers) = hidden_layers {

@@ -43,6 +43,8 @@ pub struct ReportOptions {
     pub attribution: AttributionConfig,
     /// Table 5's CSV as written by `train-probe --sweep`, included verbatim.
     pub table5: Option<PathBuf>,
+    /// Markdown placed after the header (e.g. which episodes ran on which renderer).
+    pub notes: String,
 }
 
 /// What [`report`] produced.
@@ -65,10 +67,7 @@ pub fn report(records: &[EpisodeRecord], out_dir: &Path) -> Result<ReportSummary
 }
 
 fn write(path: PathBuf, text: &str, files: &mut Vec<PathBuf>) -> Result<(), EvalError> {
-    std::fs::write(&path, text).map_err(|source| EvalError::Io {
-        path: path.clone(),
-        source,
-    })?;
+    crate::output::write_atomic(&path, text.as_bytes())?;
     files.push(path);
     Ok(())
 }
@@ -143,6 +142,7 @@ pub fn report_with(
     })?;
     let mut files = Vec::new();
     let mut md = header(records, paired.pairs.len());
+    md.push_str(&options.notes);
     for (i, t) in tables.iter().enumerate() {
         md.push_str(&t.to_markdown());
         if i == 0 {

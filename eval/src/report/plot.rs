@@ -148,10 +148,7 @@ pub fn success_plot(counts: &[CategoryCounts]) -> Canvas {
 /// # Errors
 /// [`EvalError::Io`] if the file cannot be created; [`EvalError::Format`] if encoding fails.
 pub fn write_png(canvas: &Canvas, path: &Path) -> Result<(), EvalError> {
-    let file = std::fs::File::create(path).map_err(|source| EvalError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let mut file = crate::output::AtomicFile::create(path)?;
     let fmt = |e: png::EncodingError| EvalError::Format {
         path: path.to_path_buf(),
         reason: format!("PNG encoding: {e}"),
@@ -162,17 +159,14 @@ pub fn write_png(canvas: &Canvas, path: &Path) -> Result<(), EvalError> {
             reason: format!("image dimension {v} exceeds u32"),
         })
     };
-    let mut enc = png::Encoder::new(
-        std::io::BufWriter::new(file),
-        dim(canvas.width)?,
-        dim(canvas.height)?,
-    );
+    let mut enc = png::Encoder::new(&mut file, dim(canvas.width)?, dim(canvas.height)?);
     enc.set_color(png::ColorType::Rgb);
     enc.set_depth(png::BitDepth::Eight);
     let mut w = enc.write_header().map_err(fmt)?;
     let data: Vec<u8> = canvas.pixels.iter().flatten().copied().collect();
     w.write_image_data(&data).map_err(fmt)?;
-    w.finish().map_err(fmt)
+    w.finish().map_err(fmt)?;
+    file.commit()
 }
 
 #[cfg(test)]

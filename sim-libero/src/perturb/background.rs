@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 /// A background perturbation: texture file names (inside `assets/textures/`).
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct BackgroundPerturb {
     /// The table top's texture file.
     pub table_texture: String,

@@ -26,7 +26,7 @@ pub const DISTRACTOR_FAMILIES: [&str; 3] = [
 
 /// A layout perturbation.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case")]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum LayoutPerturb {
     /// Every region moved rigidly in the table plane.
     RegionShift {

@@ -20,6 +20,7 @@ use serde::{Deserialize, Serialize};
 
 /// A light perturbation (dimensionless factors; `direction` a unit vector, world frame).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct LightPerturb {
     /// Factor on every light's diffuse and specular colour.
     pub intensity_scale: f64,

@@ -44,12 +44,14 @@ use crate::error::{Result, SimError};
 use crate::render::RgbImage;
 use serde::{Deserialize, Serialize};
 
-/// One perturbation of a LIBERO scene (JSON: `{"category": "camera", ...}`).
+/// One perturbation of a LIBERO scene (JSON: `{"category": "camera", ...}`). A field the variant does not
+/// have is an error, not ignored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "category", rename_all = "snake_case")]
+#[serde(tag = "category", rename_all = "snake_case", deny_unknown_fields)]
 #[non_exhaustive]
 pub enum Perturbation {
     /// The nominal scene.
+    #[serde(deserialize_with = "no_fields")]
     None,
     /// Camera viewpoint.
     Camera(CameraPerturb),
@@ -147,6 +149,15 @@ impl Perturbation {
             Perturbation::Layout(LayoutPerturb::Distractor { .. }) => Ok(()),
         }
     }
+}
+
+/// `{"category": "none"}` and nothing else: serde lets a unit variant of an internally tagged enum ignore
+/// other fields even under `deny_unknown_fields`.
+fn no_fields<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<(), D::Error> {
+    #[derive(Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct NoFields {}
+    NoFields::deserialize(d).map(|NoFields {}| ())
 }
 
 /// LIBERO-plus's dimensions (plus `none`), in its table order.
@@ -288,5 +299,60 @@ mod tests {
             assert!(p.validate().is_err(), "{s}");
         }
         assert!(serde_json::from_str::<Perturbation>(r#"{"category":"weather"}"#).is_err());
+    }
+
+    /// Regression: a misspelt or stray field (`azimuth` for `azimuth_deg`, a `level` on the nominal scene)
+    /// was silently dropped, so a hand-edited manifest ran something other than what it said.
+    #[test]
+    fn regression_perturbation_refuses_unknown_fields() {
+        let bad = [
+            (r#"{"category":"none","level":3}"#, "level"),
+            (
+                r#"{"category":"camera","azimuth":30.0,"elevation_deg":0.0,"distance_scale":1.0,"jitter_z_deg":0.0,"jitter_y_deg":0.0}"#,
+                "azimuth",
+            ),
+            (
+                r#"{"category":"robot_init","level":2,"seed":1,"norm":0.2}"#,
+                "norm",
+            ),
+            (
+                r#"{"category":"language","instruction":"lift","text":"x"}"#,
+                "text",
+            ),
+            (
+                r#"{"category":"light","intensity_scale":1.0,"direction":[0,0,-1],"color":[1,1,1],"cast_shadow":false,"hue":2}"#,
+                "hue",
+            ),
+            (
+                r#"{"category":"background","table_texture":"a.png","wall_texture":"b.png","floor_texture":"c.png"}"#,
+                "floor_texture",
+            ),
+            (
+                r#"{"category":"sensor_noise","kind":"fog","severity":4,"seed":2,"strength":9}"#,
+                "strength",
+            ),
+            (
+                r#"{"category":"layout","kind":"region_shift","level":2,"seed":3,"dx":0.1}"#,
+                "dx",
+            ),
+            (
+                r#"{"category":"layout","kind":"distractor","object":"a/b","seed":1,"pose":[0]}"#,
+                "pose",
+            ),
+        ];
+        for (json, field) in bad {
+            let e = serde_json::from_str::<Perturbation>(json)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(&format!("unknown field `{field}`")),
+                "{json}: {e}"
+            );
+        }
+        // The nominal scene's only field is its tag.
+        assert_eq!(
+            serde_json::from_str::<Perturbation>(r#"{"category":"none"}"#).unwrap(),
+            Perturbation::None
+        );
     }
 }

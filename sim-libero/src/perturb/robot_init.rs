@@ -25,6 +25,7 @@ pub const DEFAULT_QPOS: [f64; 7] = [
 
 /// A robot-init perturbation: level `k` (1…5, offset norm 0.1·k rad) and the seed of the direction.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct RobotInitPerturb {
     /// 1…5.
     pub level: u8,

@@ -265,6 +265,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
         self.subtasks = subtasks.max(1);
         self.subtask = 0;
         self.blacklist.clear();
+        self.objects.clear();
         self.fired = false;
     }
 
@@ -322,7 +323,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
             // §3.5: blacklist the placed object, reset the tracker, clear every zone, next subtask.
             self.blacklist.push(target_id);
             self.detector.set_blacklist(&self.blacklist);
-            self.tracker.reset();
+            self.tracker.clear_tracks();
             self.escalation.on_placed();
             self.subtask = (self.subtask + 1).min(self.subtasks);
         }

@@ -1,14 +1,21 @@
-//! [`RemoteVlaConfig`]: where the deploy server is, how long to wait for it and how often to retry it.
+//! [`RemoteVlaConfig`]: where the deploy server is, how long to wait for it and how often to retry it, and
+//! the file that holds the secret it asks for.
 
 use crate::error::LoopError;
 use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::{Path, PathBuf};
 use std::time::Duration;
+
+/// The request header that carries the shared secret (`tools/openvla_oft_server/handling.py` checks it).
+pub const SECRET_HEADER: &str = "X-ProbeAct-Secret";
 
 /// The most retries a config may ask for: beyond this a dead server would hold an episode for hours.
 pub const MAX_RETRIES_LIMIT: u32 = 100;
 
 /// Client options. Unknown keys are rejected when it is read from JSON or TOML, so a misspelt option
-/// (`timeout` for `timeout_s`) is an error rather than a silent default.
+/// (`timeout` for `timeout_s`) is an error rather than a silent default. It holds the secret's file, never the
+/// secret, so its `Debug` shows nothing to hide.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct RemoteVlaConfig {
@@ -38,7 +45,7 @@ pub struct RemoteVlaConfig {
     /// Retries after the first attempt on a transient fault — connection refused or reset, timeout, HTTP
     /// 5xx, 408 or 429 (default 3, so 4 attempts; at most [`MAX_RETRIES_LIMIT`]). `/act` is a pure function
     /// of the request, so repeating it is safe. Permanent faults (the reply `"error"`, a malformed or
-    /// wrongly shaped reply, NaN or infinite actions, HTTP 4xx) are never retried.
+    /// wrongly shaped reply, NaN or infinite actions, HTTP 3xx or 4xx) are never retried.
     pub max_retries: u32,
     /// Wait before the first retry, seconds (default 0.5: long enough for a restarting uvicorn to bind).
     pub backoff_initial_s: f64,
@@ -46,6 +53,14 @@ pub struct RemoteVlaConfig {
     pub backoff_factor: f64,
     /// Longest wait between two attempts, seconds (default 8).
     pub backoff_max_s: f64,
+    /// A file holding the shared secret the server was started with (`server.py --secret_file`), sent as the
+    /// header [`SECRET_HEADER`] on every request (default none: no header). The file's contents, stripped of
+    /// surrounding whitespace, are the secret: one line of printable ASCII. It is read once, by
+    /// [`RemoteVla::new`](super::RemoteVla::new); an unreadable, empty or non-printable file is an error
+    /// naming the file. The secret never appears in an error, a `Debug` output or a log. Over plain `http://`
+    /// the header travels in the clear: across machines, reach the server through an SSH tunnel.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub secret_file: Option<PathBuf>,
 }
 
 impl Default for RemoteVlaConfig {
@@ -64,8 +79,57 @@ impl Default for RemoteVlaConfig {
             backoff_initial_s: 0.5,
             backoff_factor: 2.0,
             backoff_max_s: 8.0,
+            secret_file: None,
         }
     }
+}
+
+/// The shared secret of a policy server, ready to send as the [`SECRET_HEADER`] value. Its `Debug` hides it.
+#[derive(Clone)]
+pub(crate) struct Secret(ureq::http::HeaderValue);
+
+impl Secret {
+    /// The header value (marked sensitive, so the `http` crate's own `Debug` hides it too).
+    pub(crate) fn header(&self) -> &ureq::http::HeaderValue {
+        &self.0
+    }
+}
+
+impl fmt::Debug for Secret {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("Secret(<redacted>)")
+    }
+}
+
+/// The secret in `path`: its contents stripped of surrounding whitespace, printable ASCII (what a header
+/// carries unchanged; `handling.py` reads the server's copy by the same rule).
+///
+/// # Errors
+/// [`LoopError::Io`] when the file cannot be read, [`LoopError::Config`] (`secret_file`, naming the file, not
+/// its contents) when it is empty after stripping or holds anything but printable ASCII.
+pub(crate) fn read_secret(path: &Path) -> Result<Secret, LoopError> {
+    let bytes = std::fs::read(path).map_err(|source| LoopError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let bad = |what: &str| config_err("secret_file", format!("{} {what}", path.display()));
+    let text = std::str::from_utf8(&bytes)
+        .ok()
+        .filter(|t| t.is_ascii())
+        .ok_or_else(|| bad("holds non-ASCII bytes; use one line of printable ASCII"))?;
+    let secret = text.trim();
+    if secret.is_empty() {
+        return Err(bad("is empty: it must hold the server's secret"));
+    }
+    if !secret.bytes().all(|b| (b' '..=b'~').contains(&b)) {
+        return Err(bad(
+            "holds control characters; use one line of printable ASCII",
+        ));
+    }
+    let mut value = ureq::http::HeaderValue::from_str(secret)
+        .map_err(|_| bad("is not a valid header value"))?;
+    value.set_sensitive(true);
+    Ok(Secret(value))
 }
 
 fn config_err(field: &str, reason: String) -> LoopError {
@@ -184,6 +248,20 @@ mod tests {
         assert_eq!((c.max_retries, c.timeout_s), (5, 30.0));
         let e = serde_json::from_str::<RemoteVlaConfig>(r#"{"timeout": 3}"#).unwrap_err();
         assert!(e.to_string().contains("unknown field `timeout`"), "{e}");
+    }
+
+    #[test]
+    fn secret_file_round_trips_and_defaults_to_none() {
+        let c: RemoteVlaConfig =
+            toml::from_str("secret_file = \"/etc/probeact/secret\"\n").unwrap();
+        assert_eq!(c.secret_file, Some(PathBuf::from("/etc/probeact/secret")));
+        assert_eq!(
+            toml::from_str::<RemoteVlaConfig>(&toml::to_string(&c).unwrap()).unwrap(),
+            c
+        );
+        let d = RemoteVlaConfig::default();
+        assert_eq!(d.secret_file, None);
+        assert!(!toml::to_string(&d).unwrap().contains("secret_file"));
     }
 
     #[test]

@@ -1,13 +1,18 @@
 //! The client against the faulty stand-in server: every fault of issue 9, each retried or not as it should be,
-//! with the attempts counted on both sides. Timeouts are 150–400 ms and waits 10–40 ms, so the suite stays fast.
+//! with the attempts counted on both sides; and issue 16's access faults (the shared secret, redirects). Timeouts are 150–400 ms and waits 10–40 ms, so the suite stays fast.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use super::faulty_server::{valid_chunk, FaultyServer, Reply};
 use super::json_numpy::encode_f64;
+use super::stand_in::{read_request, StandInServer};
 use super::tests::{images, obs, PROPRIO};
 use super::*;
+use std::io::{BufReader, Write};
 use std::net::TcpListener;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 const MS: Duration = Duration::from_millis(1);
@@ -289,4 +294,161 @@ fn a_failed_call_then_a_good_one() {
     assert_eq!(act(&mut vla).unwrap().actions[0][0], 1.0);
     let s = vla.stats();
     assert_eq!((s.calls, s.attempts, s.failed_calls), (2, 2, 1));
+}
+
+/// A file in the system's temporary folder, removed when dropped.
+struct TempFile(PathBuf);
+
+impl TempFile {
+    fn new(name: &str, contents: &str) -> Self {
+        let path =
+            std::env::temp_dir().join(format!("probeact-loop-{}-{name}", std::process::id()));
+        std::fs::write(&path, contents).unwrap();
+        Self(path)
+    }
+}
+
+impl Drop for TempFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
+}
+
+const SECRET: &str = "Zq7-shared_secret.of~the-gpu-host";
+
+/// A stand-in (not OpenVLA-OFT) that wants [`SECRET`], and the count of requests its handler got.
+fn guarded() -> (StandInServer, Arc<AtomicUsize>) {
+    let seen = Arc::new(AtomicUsize::new(0));
+    let count = Arc::clone(&seen);
+    let server = StandInServer::start_with_secret(SECRET, move |_| {
+        count.fetch_add(1, SeqCst);
+        (200, valid_chunk(0.0).to_string())
+    })
+    .unwrap();
+    (server, seen)
+}
+
+/// A client of `url` with 3 retries allowed and `secret_file`.
+fn with_secret(url: &str, secret_file: Option<&Path>) -> Result<RemoteVla, LoopError> {
+    RemoteVla::new(RemoteVlaConfig {
+        secret_file: secret_file.map(Path::to_path_buf),
+        ..config(url, 3, 0.3)
+    })
+}
+
+#[test]
+fn with_the_secret_file_the_guarded_stand_in_answers_every_request() {
+    let (server, seen) = guarded();
+    let file = TempFile::new("secret-ok", &format!("  {SECRET}\n"));
+    let mut vla = with_secret(server.url(), Some(&file.0)).unwrap();
+    assert_eq!(act(&mut vla).unwrap().actions.len(), 8);
+    assert_eq!(act(&mut vla).unwrap().actions.len(), 8);
+    assert_eq!(seen.load(SeqCst), 2);
+}
+
+#[test]
+fn without_the_secret_the_error_names_http_401_and_is_not_retried() {
+    let (server, seen) = guarded();
+    let mut vla = with_secret(server.url(), None).unwrap();
+    let message = transport_message(act(&mut vla));
+    assert!(message.contains("HTTP 401"), "{message}");
+    assert!(message.contains("set `secret_file`"), "{message}");
+    assert_eq!((seen.load(SeqCst), vla.stats().attempts), (0, 1));
+}
+
+#[test]
+fn the_secret_is_in_no_error_or_debug_output() {
+    let (server, seen) = guarded();
+    // A wrong secret (SECRET is its prefix, so one search covers both): refused, and shown nowhere.
+    let wrong = TempFile::new("secret-wrong", &format!("{SECRET}-but-wrong"));
+    let mut vla = with_secret(server.url(), Some(&wrong.0)).unwrap();
+    let e = act(&mut vla).unwrap_err();
+    let shown = format!("{e} | {e:?} | {vla:?} | {:?}", vla.config());
+    assert!(
+        shown.contains("HTTP 401") && shown.contains("refused the secret"),
+        "{shown}"
+    );
+    assert!(shown.contains("redacted"), "{shown}");
+    assert!(!shown.contains(SECRET), "{shown}");
+    assert_eq!(seen.load(SeqCst), 0);
+    // The right one, in a client's Debug.
+    let right = TempFile::new("secret-right", SECRET);
+    let vla = with_secret(server.url(), Some(&right.0)).unwrap();
+    assert!(!format!("{vla:?}").contains(SECRET), "{vla:?}");
+    // A file that is not one line: the error names the file, not what it holds.
+    let two = TempFile::new("secret-two-lines", &format!("{SECRET}\nsecond line"));
+    let e = with_secret(server.url(), Some(&two.0)).unwrap_err();
+    let shown = format!("{e} | {e:?}");
+    assert!(shown.contains(&two.0.display().to_string()), "{shown}");
+    assert!(
+        !shown.contains(SECRET) && !shown.contains("second line"),
+        "{shown}"
+    );
+}
+
+#[test]
+fn an_empty_or_missing_secret_file_is_an_error_naming_it() {
+    for (name, contents) in [("secret-empty", ""), ("secret-blank", " \n\t\r\n")] {
+        let file = TempFile::new(name, contents);
+        let e = with_secret("http://127.0.0.1:1/act", Some(&file.0)).unwrap_err();
+        let text = e.to_string();
+        assert!(matches!(e, LoopError::Config { .. }), "{e:?}");
+        assert!(
+            text.contains("secret_file") && text.contains("is empty"),
+            "{text}"
+        );
+        assert!(text.contains(&file.0.display().to_string()), "{text}");
+    }
+    let missing = std::env::temp_dir().join(format!("probeact-loop-{}-absent", std::process::id()));
+    match with_secret("http://127.0.0.1:1/act", Some(&missing)) {
+        Err(LoopError::Io { path, .. }) => assert_eq!(path, missing),
+        other => panic!("expected an I/O error naming the file, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_redirect_is_not_followed_and_its_target_gets_no_connection() {
+    // The target: a second listener that must never be connected to (it would get the secret and the
+    // observation).
+    let target = TcpListener::bind("127.0.0.1:0").unwrap();
+    target.set_nonblocking(true).unwrap();
+    let location = format!("http://{}/act", target.local_addr().unwrap());
+    let redirector = TcpListener::bind("127.0.0.1:0").unwrap();
+    let url = format!("http://{}/act", redirector.local_addr().unwrap());
+    let head = format!(
+        "HTTP/1.1 302 Found\r\nLocation: {location}\r\nContent-Length: 0\r\nConnection: close\r\n\r\n"
+    );
+    let redirecting = std::thread::spawn(move || {
+        let (mut stream, _) = redirector.accept().unwrap();
+        stream
+            .set_read_timeout(Some(Duration::from_secs(5)))
+            .unwrap();
+        let mut reader = BufReader::new(stream.try_clone().unwrap());
+        let (request_line, _) = read_request(&mut reader).unwrap();
+        stream.write_all(head.as_bytes()).unwrap();
+        request_line
+    });
+    let file = TempFile::new("secret-redirect", SECRET);
+    let mut vla = with_secret(&url, Some(&file.0)).unwrap();
+    let e = act(&mut vla).unwrap_err();
+    assert!(redirecting.join().unwrap().starts_with("POST /act "));
+    match &e {
+        LoopError::Protocol { field, message, .. } => {
+            assert_eq!(field, "status");
+            assert!(message.contains("HTTP 302"), "{message}");
+            assert!(message.contains(&location), "{message}");
+            assert!(message.contains("not followed"), "{message}");
+        }
+        other => panic!("expected a protocol error, got {other:?}"),
+    }
+    // Permanent: one attempt, no retry.
+    assert_eq!(vla.stats().attempts, 1);
+    let t0 = Instant::now();
+    while t0.elapsed() < 300 * MS {
+        match target.accept() {
+            Ok((_, from)) => panic!("the redirect's target got a connection from {from}"),
+            Err(e) if e.kind() == std::io::ErrorKind::WouldBlock => std::thread::sleep(10 * MS),
+            Err(e) => panic!("accept on the target: {e}"),
+        }
+    }
 }

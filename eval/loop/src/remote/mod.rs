@@ -23,9 +23,16 @@
 //! Faults (module `retry`): a transient fault (connection refused or reset, a timeout — a server slower than
 //! `timeout_s` is one —, HTTP 5xx, 408, 429) is retried up to `max_retries` times with exponential backoff;
 //! a permanent one (the string `"error"`, a malformed or wrongly shaped reply, NaN or infinite actions,
-//! HTTP 4xx, a reply over `max_reply_bytes`) is returned at once. Either way the error names what came back:
-//! retries run out as [`LoopError::Unavailable`] (the attempts, the last fault and the other faults seen); a
-//! permanent fault is its own variant (`ServerError`, `Protocol`, `NonFinite`, `Transport` for HTTP 4xx).
+//! HTTP 3xx or 4xx, a reply over `max_reply_bytes`) is returned at once. Either way the error names what came
+//! back: retries run out as [`LoopError::Unavailable`] (the attempts, the last fault and the other faults
+//! seen); a permanent fault is its own variant (`ServerError`, `Protocol` — HTTP 3xx included —, `NonFinite`,
+//! `Transport` for HTTP 4xx).
+//!
+//! Access: with [`RemoteVlaConfig::secret_file`] every request carries the server's shared secret in the
+//! header [`SECRET_HEADER`]; a server that wants one and gets none (or a wrong one) answers HTTP 401, a
+//! permanent `Transport` fault. The client never follows a redirect (it would carry the secret and the
+//! observation to wherever the `Location` points): any HTTP 3xx is a permanent [`LoopError::Protocol`] fault
+//! naming the status and the `Location`.
 
 mod config;
 pub mod json_numpy;
@@ -33,11 +40,11 @@ mod reply;
 mod retry;
 pub mod stand_in;
 
-pub use config::{RemoteVlaConfig, MAX_RETRIES_LIMIT};
+pub use config::{RemoteVlaConfig, MAX_RETRIES_LIMIT, SECRET_HEADER};
 
 use crate::error::{check_finite, LoopError, PolicyError};
 use crate::policy::{CameraImage, Observation, Policy, PolicyOutput};
-use config::secs;
+use config::{read_secret, secs, Secret};
 use retry::{transient_status, transient_ureq, with_retries, Fault};
 use serde_json::{Map, Value};
 
@@ -52,21 +59,40 @@ pub struct RemoteStats {
     pub failed_calls: u64,
 }
 
-/// The OpenVLA-OFT deploy-server client.
+/// The OpenVLA-OFT deploy-server client. Its `Debug` shows the config and the counts, never the secret.
 pub struct RemoteVla {
     config: RemoteVlaConfig,
     agent: ureq::Agent,
     stats: RemoteStats,
+    secret: Option<Secret>,
+}
+
+impl std::fmt::Debug for RemoteVla {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("RemoteVla")
+            .field("config", &self.config)
+            .field("secret", &self.secret)
+            .field("stats", &self.stats)
+            .finish_non_exhaustive()
+    }
 }
 
 impl RemoteVla {
-    /// A client for `config.url`; checks the config ([`RemoteVlaConfig::validate`]) but does not connect.
+    /// A client for `config.url`; checks the config ([`RemoteVlaConfig::validate`]) and reads the secret file
+    /// if one is named, but does not connect.
+    ///
+    /// # Errors
+    /// [`LoopError::Config`] for an invalid option or an empty (or non-printable) secret file,
+    /// [`LoopError::Io`] for an unreadable one; both name the file, never the secret.
     pub fn new(config: RemoteVlaConfig) -> Result<Self, LoopError> {
         config.validate()?;
+        let secret = config.secret_file.as_deref().map(read_secret).transpose()?;
         let agent: ureq::Agent = ureq::Agent::config_builder()
             .timeout_global(Some(secs("timeout_s", config.timeout_s)?))
             .timeout_connect(Some(secs("connect_timeout_s", config.connect_timeout_s)?))
             .http_status_as_error(false)
+            // A 3xx comes back as it is (and is refused in `attempt`): never re-sent elsewhere.
+            .max_redirects(0)
             // The server sits beside the GPU on the user's network: no proxy from the environment.
             .proxy(None)
             .build()
@@ -75,6 +101,7 @@ impl RemoteVla {
             config,
             agent,
             stats: RemoteStats::default(),
+            secret,
         })
     }
 
@@ -139,13 +166,33 @@ impl RemoteVla {
                 })
             }
         };
-        let mut resp = self
+        let mut request = self
             .agent
             .post(url)
-            .header("Content-Type", "application/json")
+            .header("Content-Type", "application/json");
+        if let Some(secret) = &self.secret {
+            request = request.header(SECRET_HEADER, secret.header().clone());
+        }
+        let mut resp = request
             .send(body)
             .map_err(|e| classify(e, "sending the request"))?;
         let status = resp.status();
+        if status.is_redirection() {
+            let location = resp
+                .headers()
+                .get("location")
+                .map_or("no Location".into(), |v| {
+                    snippet(&String::from_utf8_lossy(v.as_bytes()))
+                });
+            return Err(Fault::Permanent(LoopError::Protocol {
+                url: url.clone(),
+                field: "status".into(),
+                message: format!(
+                    "HTTP {status} redirect to {location}, not followed (the client never follows a \
+                     redirect; point `url` at the server itself)"
+                ),
+            }));
+        }
         let text = resp
             .body_mut()
             .with_config()
@@ -155,7 +202,14 @@ impl RemoteVla {
         if status.is_success() {
             return Ok(text);
         }
-        let message = format!("HTTP {status}: {}", snippet(&text));
+        let mut message = format!("HTTP {status}: {}", snippet(&text));
+        if status.as_u16() == 401 {
+            message.push_str(if self.secret.is_some() {
+                " (the server refused the secret from `secret_file`)"
+            } else {
+                " (the server wants a shared secret: set `secret_file` to the file it was started with)"
+            });
+        }
         if transient_status(status.as_u16()) {
             Err(Fault::Transient(message))
         } else {

@@ -4,7 +4,8 @@
 //! or restarting (connection refused or reset), it is overloaded or stuck (timeout, HTTP 503, 429), or it
 //! crashed while answering (HTTP 500, a reply cut short). It is *permanent* when the server did answer and
 //! the answer itself is wrong — the string `"error"` (deploy.py's answer to an exception in the model), a
-//! malformed or wrongly shaped reply, NaN actions, HTTP 4xx: repeating the identical request to a
+//! malformed or wrongly shaped reply, NaN actions, HTTP 4xx (401 included: the secret is missing or wrong),
+//! HTTP 3xx (a redirect, which the client never follows): repeating the identical request to a
 //! deterministic model would give the identical wrong answer, so it is reported at once.
 
 use super::config::RemoteVlaConfig;

@@ -3,7 +3,6 @@
 //! an H.264 encoder (ffmpeg), which this machine does not have.
 
 use std::fs::File;
-use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use probeact_sim_libero::RgbImage;
@@ -11,13 +10,14 @@ use probeact_sim_libero::RgbImage;
 use super::overlay::Rgb;
 use super::quantize::quantize;
 use crate::error::{EvalError, Found};
+use crate::output::AtomicFile;
 
 /// NeuQuant speed (1 best … 30 fastest); the `gif` crate's suggested compromise.
 pub const DEFAULT_QUANT_SPEED: i32 = 10;
 
 /// A GIF being written to a file (looping forever).
 pub struct GifWriter {
-    encoder: gif::Encoder<BufWriter<File>>,
+    encoder: gif::Encoder<AtomicFile>,
     path: PathBuf,
     width: usize,
     height: usize,
@@ -83,12 +83,9 @@ impl GifWriter {
         if !(1..=30).contains(&speed) {
             return Err(cfg("gif quantiser speed", format!("{speed} not in 1..=30")));
         }
-        let file = File::create(path).map_err(|source| EvalError::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let mut encoder =
-            gif::Encoder::new(BufWriter::new(file), w, h, &[]).map_err(|e| encoding(path, e))?;
+        // Written under a temporary name and renamed by `finish`: an interrupted video leaves nothing.
+        let file = AtomicFile::create(path)?;
+        let mut encoder = gif::Encoder::new(file, w, h, &[]).map_err(|e| encoding(path, e))?;
         encoder
             .set_repeat(gif::Repeat::Infinite)
             .map_err(|e| encoding(path, e))?;
@@ -171,10 +168,7 @@ impl GifWriter {
     pub fn finish(self) -> Result<usize, EvalError> {
         let path = self.path;
         let w = self.encoder.into_inner().map_err(|e| encoding(&path, e))?;
-        w.into_inner().map_err(|e| EvalError::Io {
-            path: path.clone(),
-            source: e.into_error(),
-        })?;
+        w.commit()?;
         Ok(self.frames)
     }
 }
@@ -299,7 +293,11 @@ mod tests {
         assert_eq!(g.frames(), 0);
         drop(g);
         let _ = std::fs::remove_file(&p);
-        let missing = std::env::temp_dir().join("probeact-no-such-dir/x.gif");
+        // A folder that cannot be created (below a regular file).
+        let blocker =
+            std::env::temp_dir().join(format!("probeact-gif-blocker-{}", std::process::id()));
+        std::fs::write(&blocker, "x").unwrap();
+        let missing = blocker.join("x.gif");
         assert!(matches!(
             GifWriter::create(&missing, 10, 10, 5, 10),
             Err(EvalError::Io { .. })

@@ -28,6 +28,7 @@ pub const PIVOT: [f64; 3] = [0.0, 0.0, 0.8];
 
 /// A camera viewpoint change (degrees; `distance_scale` dimensionless). All zero and scale 1 = nominal.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct CameraPerturb {
     /// Rotation about the world z axis, degrees (LIBERO-plus: ±1…75).
     pub azimuth_deg: f64,

@@ -7,6 +7,9 @@
 //! m-th episode of the manifest (counting over all tasks) gets level `1 + m mod 5`; sensor noise cycles its five
 //! kinds first and then severities 1…10; layout alternates region shift and distractor. The init state is drawn
 //! from the episode seed (0…49).
+//!
+//! The file side ([`Manifest::read_json`], which refuses unknown fields and checks every episode,
+//! [`Manifest::write_json`], which writes atomically, and [`Manifest::sha256_of_file`]) is in `file.rs`.
 
 use super::background::{shipped_textures, BackgroundPerturb};
 use super::layout::{shipped_objects, LayoutPerturb};
@@ -18,11 +21,10 @@ use crate::paths::DataPaths;
 use crate::suite::{suite_tasks, Suite, NUM_INIT_STATES};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
-use std::path::Path;
 
 /// What to build: suites, episodes per category and task, seeds.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ManifestConfig {
     /// Name written into the manifest (default `"default"`).
     pub name: String,
@@ -131,6 +133,7 @@ impl ManifestInputs {
 
 /// One benchmark episode.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Episode {
     /// Position in the manifest.
     pub id: usize,
@@ -152,6 +155,7 @@ pub struct Episode {
 
 /// A benchmark manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Manifest {
     /// The config it was built from.
     pub config: ManifestConfig,
@@ -236,79 +240,6 @@ impl Manifest {
             config: config.clone(),
             episodes,
         })
-    }
-
-    /// Writes pretty JSON to `path` (read it back with [`Manifest::read_json`]).
-    pub fn write_json(&self, path: &Path) -> Result<()> {
-        let json = serde_json::to_string_pretty(self).map_err(|e| SimError::Json {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        std::fs::write(path, json).map_err(|source| SimError::Io {
-            path: path.to_path_buf(),
-            source,
-        })
-    }
-
-    /// Reads and checks a manifest (ids in order, categories consistent, values in range, seeds unique and
-    /// outside `exclude_seeds`, init states 0…49). A missing file is a [`SimError::Json`] saying so and how to
-    /// make one; malformed JSON names serde's line and column; a bad episode is named by its index.
-    pub fn read_json(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| {
-            if source.kind() == std::io::ErrorKind::NotFound {
-                SimError::Json {
-                    path: path.to_path_buf(),
-                    message: "no such manifest file (write one with Manifest::write_json, e.g. \
-                              `cargo run -p probeact-sim-libero --example manifest -- default OUT.json`)"
-                        .into(),
-                }
-            } else {
-                SimError::Io {
-                    path: path.to_path_buf(),
-                    source,
-                }
-            }
-        })?;
-        let m: Manifest = serde_json::from_str(&text).map_err(|e| SimError::Json {
-            path: path.to_path_buf(),
-            message: e.to_string(),
-        })?;
-        m.check().map_err(|message| SimError::Json {
-            path: path.to_path_buf(),
-            message,
-        })?;
-        Ok(m)
-    }
-
-    fn check(&self) -> std::result::Result<(), String> {
-        let mut seen = HashSet::new();
-        for (i, e) in self.episodes.iter().enumerate() {
-            let fail = |what: String| Err(format!("episode {i} ({}/{}): {what}", e.suite, e.task));
-            if e.id != i {
-                return fail(format!("id {} out of order", e.id));
-            }
-            if e.perturbation.category() != e.category {
-                return fail(format!(
-                    "category {:?} but a {:?} perturbation",
-                    e.category,
-                    e.perturbation.category()
-                ));
-            }
-            if let Err(err) = e.perturbation.validate() {
-                return fail(err.to_string());
-            }
-            let [lo, hi] = self.config.init_states;
-            if e.init_state >= NUM_INIT_STATES || e.init_state < lo || e.init_state >= hi {
-                return fail(format!(
-                    "init state {} outside the manifest's init_states [{lo}, {hi})",
-                    e.init_state
-                ));
-            }
-            if self.config.exclude_seeds.contains(&e.seed) || !seen.insert(e.seed) {
-                return fail(format!("seed {} excluded or repeated", e.seed));
-            }
-        }
-        Ok(())
     }
 
     /// The seeds the manifest uses (to exclude them from other splits).
@@ -419,6 +350,8 @@ fn draw(
         }
     })
 }
+
+mod file;
 
 #[cfg(test)]
 mod tests;

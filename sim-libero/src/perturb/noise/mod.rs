@@ -46,6 +46,7 @@ impl NoiseKind {
 
 /// A sensor-noise perturbation: kind, severity 1…10, seed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct SensorNoise {
     /// Which corruption.
     pub kind: NoiseKind,
