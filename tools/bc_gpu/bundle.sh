@@ -21,7 +21,7 @@ if [ "${REUSE_TRACE:-0}" != 1 ]; then
   trace_run demos /tmp/bc_bundle_probeact collect-demos --suite "$SUITE" \
     --tasks 0..10 --demos 1 --max-steps 1 --attempts 1 --out /tmp/bc_bundle_probe --quiet
   /tmp/bc_bundle_probeact manifest --out /tmp/bc_bundle_manifest.json --force
-  trace_run bench /tmp/bc_bundle_probeact eval --manifest /tmp/bc_bundle_manifest.json --force --policy expert --oracle \
+  trace_run bench /tmp/bc_bundle_probeact eval --manifest /tmp/bc_bundle_manifest.json --policy expert --oracle \
     --max-steps 1 --jobs 2 --out /tmp/bc_bundle_eval.jsonl --quiet
 fi
 cat /tmp/bc_bundle.strace.demos /tmp/bc_bundle.strace.bench | grep -o "\"$ROOT/.deps/[^\"]*\"" | tr -d '"' | sort -u \
