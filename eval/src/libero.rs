@@ -99,6 +99,11 @@ impl Environment for LiberoEnv<'_> {
         Ok(self.last.success)
     }
 
+    /// Draws the cameras' images of the latest observation (only queries and video frames are drawn).
+    fn prepare_observation(&mut self) -> Result<(), SimError> {
+        self.env.render_images().map(|_| ())
+    }
+
     fn privileged(&self) -> Option<&dyn Privileged> {
         Some(self)
     }

@@ -41,7 +41,7 @@ fn args(out: PathBuf, every: usize) -> VideoArgs {
         size: 64,
         every,
         max_steps: Some(STEPS),
-        actions_per_query: 1,
+        actions_per_query: Some(1),
         fast_render: true,
         mirrored: false,
         quant_speed: 10,

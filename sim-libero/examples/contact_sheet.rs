@@ -40,7 +40,7 @@ fn main() -> Res<()> {
         let mut e = Env::with_perturbation(&paths, suite, task, EnvConfig::default(), p)?;
         e.enable_cameras(cams.clone())?;
         e.reset(0, 0)?;
-        Ok(e.images().ok_or("no images")?.agentview.clone())
+        Ok(e.render_images()?.ok_or("no images")?.agentview.clone())
     };
     let levels = |f: &dyn Fn(u8) -> Res<Perturbation>| -> Res<Vec<RgbImage>> {
         (1..=5u8).map(|k| shot(&f(k)?)).collect()

@@ -43,7 +43,7 @@ pub mod xml;
 
 pub use bddl::{Atom, Instance, Problem, ProblemClass, Region};
 pub use compose::Scene;
-pub use env::{Env, EnvConfig, Observation, StepResult};
+pub use env::{Env, EnvConfig, EnvTiming, Observation, StepResult};
 pub use error::{Result, SimError};
 pub use init_states::InitStates;
 pub use paths::DataPaths;

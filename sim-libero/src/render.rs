@@ -99,12 +99,18 @@ pub struct Images {
     pub eye_in_hand: RgbImage,
 }
 
-/// An offscreen renderer bound to one model layout.
+/// The two policy cameras, each with its own offscreen renderer and scene, bound to one model layout.
+///
+/// Rendering is split in two so that an observation can be taken without drawing it:
+/// [`sync`](Cameras::sync) copies the current state into both scenes (`mjv_updateScene`: cheap, CPU), and
+/// [`draw`](Cameras::draw) rasterises and reads back the synced scenes (the expensive part; on software GL
+/// nearly all of a step's time). An image drawn later is byte-identical to one drawn at sync time, because the
+/// scene holds everything the draw reads.
 pub struct Cameras {
-    renderer: MjRenderer,
+    agentview: MjRenderer,
+    eye_in_hand: MjRenderer,
     config: CameraConfig,
-    agentview: usize,
-    eye_in_hand: usize,
+    synced: bool,
 }
 
 fn render_err(e: impl std::fmt::Debug) -> SimError {
@@ -114,7 +120,7 @@ fn render_err(e: impl std::fmt::Debug) -> SimError {
 }
 
 impl Cameras {
-    /// Creates the EGL context and the scene for `model`.
+    /// Creates the EGL contexts and the scenes for `model`.
     pub fn new(model: &MjModel, config: CameraConfig) -> Result<Self> {
         if config.size == 0 || config.size > 480 {
             return Err(SimError::Config {
@@ -125,18 +131,15 @@ impl Cameras {
                 ),
             });
         }
-        let agentview = model
-            .name_to_id(MjtObjBase::mjOBJ_CAMERA, "agentview")
-            .ok_or_else(|| SimError::UnknownName {
-                kind: "camera",
-                name: "agentview".into(),
-            })?;
-        let eye_in_hand = model
-            .name_to_id(MjtObjBase::mjOBJ_CAMERA, "robot0_eye_in_hand")
-            .ok_or_else(|| SimError::UnknownName {
-                kind: "camera",
-                name: "robot0_eye_in_hand".into(),
-            })?;
+        let camera = |name: &str| {
+            model
+                .name_to_id(MjtObjBase::mjOBJ_CAMERA, name)
+                .ok_or_else(|| SimError::UnknownName {
+                    kind: "camera",
+                    name: name.into(),
+                })
+        };
+        let (agentview, eye_in_hand) = (camera("agentview")?, camera("robot0_eye_in_hand")?);
         // The GL context takes its buffer settings from the model it is built from; the scene only needs the
         // same layout, so a copy with other visual settings can render the physics model's data.
         let mut render_model = model.clone();
@@ -146,60 +149,79 @@ impl Cameras {
         let mut opts = MjvOption::default();
         // robosuite hides collision geoms in its offscreen renders (environments/base.py).
         opts.geomgroup[0] = 0;
-        let renderer = MjRenderer::builder()
-            .width(config.size)
-            .height(config.size)
-            .rgb(true)
-            .depth(false)
-            .num_visual_user_geom(0)
-            .opts(opts)
-            .camera(MjvCamera::new_fixed(agentview))
-            .build(&render_model)
-            .map_err(render_err)?;
+        let renderer = |cam: usize| {
+            MjRenderer::builder()
+                .width(config.size)
+                .height(config.size)
+                .rgb(true)
+                .depth(false)
+                .num_visual_user_geom(0)
+                .opts(opts.clone())
+                .camera(MjvCamera::new_fixed(cam))
+                .build(&render_model)
+                .map_err(render_err)
+        };
         Ok(Self {
-            renderer,
+            agentview: renderer(agentview)?,
+            eye_in_hand: renderer(eye_in_hand)?,
             config,
-            agentview,
-            eye_in_hand,
+            synced: false,
         })
     }
 
-    /// Renders both cameras for the current state of `data`.
+    /// Renders both cameras for the current state of `data` ([`sync`](Self::sync) then [`draw`](Self::draw)).
     pub fn render<M: ModelType>(&mut self, data: &mut MjData<M>) -> Result<Images> {
-        let agentview = self.render_one(data, self.agentview)?;
-        let eye_in_hand = self.render_one(data, self.eye_in_hand)?;
-        Ok(Images {
-            agentview,
-            eye_in_hand,
-        })
+        self.sync(data)?;
+        self.draw()
     }
 
-    fn render_one<M: ModelType>(&mut self, data: &mut MjData<M>, cam: usize) -> Result<RgbImage> {
-        self.renderer.set_camera(MjvCamera::new_fixed(cam));
-        self.renderer.sync_data(data).map_err(render_err)?;
-        self.renderer.render().map_err(render_err)?;
-        let px = self.renderer.rgb_flat().ok_or_else(|| SimError::Render {
-            message: "RGB rendering is off".into(),
-        })?;
-        let n = self.config.size as usize;
-        let mut data_out = px.to_vec();
-        if self.config.orientation == Orientation::OpenVlaOft {
-            // The renderer returns the upright image; OFT's 180°-rotated robosuite image is its mirror image.
-            for row in data_out.chunks_exact_mut(n * 3) {
-                let mut px: Vec<[u8; 3]> =
-                    row.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-                px.reverse();
-                for (dst, src) in row.chunks_exact_mut(3).zip(px) {
-                    dst.copy_from_slice(&src);
-                }
+    /// Copies the current state of `data` into both cameras' scenes, to be drawn by [`draw`](Self::draw).
+    pub fn sync<M: ModelType>(&mut self, data: &mut MjData<M>) -> Result<()> {
+        self.agentview.sync_data(data).map_err(render_err)?;
+        self.eye_in_hand.sync_data(data).map_err(render_err)?;
+        self.synced = true;
+        Ok(())
+    }
+
+    /// Draws both cameras' scenes as of the last [`sync`](Self::sync).
+    ///
+    /// # Errors
+    /// [`SimError::Render`] before any sync, or when GL fails.
+    pub fn draw(&mut self) -> Result<Images> {
+        if !self.synced {
+            return Err(SimError::Render {
+                message: "draw before any sync: nothing to draw".into(),
+            });
+        }
+        let (size, orientation) = (self.config.size as usize, self.config.orientation);
+        Ok(Images {
+            agentview: draw_one(&mut self.agentview, size, orientation)?,
+            eye_in_hand: draw_one(&mut self.eye_in_hand, size, orientation)?,
+        })
+    }
+}
+
+fn draw_one(renderer: &mut MjRenderer, n: usize, orientation: Orientation) -> Result<RgbImage> {
+    renderer.render().map_err(render_err)?;
+    let px = renderer.rgb_flat().ok_or_else(|| SimError::Render {
+        message: "RGB rendering is off".into(),
+    })?;
+    let mut data_out = px.to_vec();
+    if orientation == Orientation::OpenVlaOft {
+        // The renderer returns the upright image; OFT's 180°-rotated robosuite image is its mirror image.
+        for row in data_out.chunks_exact_mut(n * 3) {
+            let mut px: Vec<[u8; 3]> = row.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+            px.reverse();
+            for (dst, src) in row.chunks_exact_mut(3).zip(px) {
+                dst.copy_from_slice(&src);
             }
         }
-        Ok(RgbImage {
-            width: n,
-            height: n,
-            data: data_out,
-        })
     }
+    Ok(RgbImage {
+        width: n,
+        height: n,
+        data: data_out,
+    })
 }
 
 /// Writes an RGB image as PNG.

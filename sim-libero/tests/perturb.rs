@@ -36,7 +36,7 @@ fn small() -> CameraConfig {
 fn snapshot(e: &mut Env) -> Snapshot {
     e.enable_cameras(small()).unwrap();
     e.reset(3, 5).unwrap();
-    let i = e.images().unwrap();
+    let i = e.render_images().unwrap().unwrap().clone();
     (
         e.data().qpos().to_vec(),
         e.data().qvel().to_vec(),
@@ -73,7 +73,7 @@ fn nominal() -> &'static Nominal {
         e.step(&[0.0; 7]).unwrap();
         let after_step = (
             e.data().qpos().to_vec(),
-            e.images().unwrap().agentview.data.clone(),
+            e.render_images().unwrap().unwrap().agentview.data.clone(),
         );
         Nominal {
             snap,
@@ -292,7 +292,7 @@ fn sensor_noise_corrupts_agentview_per_frame_and_leaves_the_wrist() {
     );
     e.step(&[0.0; 7]).unwrap();
     assert_eq!(bits(e.data().qpos()), bits(&n.after_step.0));
-    let f1 = e.images().unwrap().agentview.data.clone();
+    let f1 = e.render_images().unwrap().unwrap().agentview.data.clone();
     let clean1 = probeact_sim_libero::RgbImage {
         width: 64,
         height: 64,

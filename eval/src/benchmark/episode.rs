@@ -16,6 +16,7 @@ use probeact_tracker::Tracker;
 use serde::{Deserialize, Serialize};
 
 use super::record::{Arm, EpisodeRecord, FirstClose, PerceptionSource, ID_SWITCH_RADIUS};
+use super::record::{EpisodeTiming, ProtocolRecord};
 use super::truth::AttemptScorer;
 use crate::intervention::{CommandKind, Intervention};
 use crate::libero::LiberoEnv;
@@ -27,10 +28,10 @@ use crate::policy::Policy;
 pub struct RunConfig {
     /// Policy actions at most; `None` takes the suite's limit.
     pub max_steps: Option<usize>,
-    /// Actions of each chunk executed before the policy is asked again; `None` = the whole chunk
-    /// (OpenVLA-OFT's LIBERO client). The state machine wants a probe frame every control step, and a
-    /// hidden state exists once per query, so the default is **1** (query every step, execute the first
-    /// action), in *both* arms so the pairing holds.
+    /// Actions of each chunk executed before the policy is asked again; `None` (the default) = the whole
+    /// chunk, as BcPolicy was measured and OpenVLA-OFT's LIBERO client runs; the probe reads each query's
+    /// hidden state and the state machine and filter act on every control step. `Some(n)` is an ablation,
+    /// applied to *both* arms so the pairing holds.
     pub actions_per_query: Option<usize>,
     /// The hidden-state layer the probe reads (index into `PolicyOutput::hidden`).
     pub probe_layer: usize,
@@ -44,7 +45,7 @@ impl Default for RunConfig {
     fn default() -> Self {
         Self {
             max_steps: None,
-            actions_per_query: Some(1),
+            actions_per_query: None,
             probe_layer: 0,
             perception: PerceptionSource::Probe,
             privileged_flush_target: true,
@@ -126,11 +127,17 @@ where
             config.perception,
         )
     };
+    let max_steps = config
+        .max_steps
+        .unwrap_or_else(|| env.task.suite.max_steps());
+    rec.protocol = Some(ProtocolRecord {
+        actions_per_query: config.actions_per_query,
+        max_steps,
+    });
+    let timing0 = env.timing();
     let loop_config = probeact_loop::EpisodeConfig {
         wait_actions: NUM_WAIT_ACTIONS,
-        max_steps: config
-            .max_steps
-            .unwrap_or_else(|| env.task.suite.max_steps()),
+        max_steps,
         actions_per_query: config.actions_per_query,
         probe_layer: config.probe_layer,
         perception: config.perception,
@@ -183,6 +190,25 @@ where
         }
     }
     rec.wall_s = t0.elapsed().as_secs_f64();
+    let t = env.timing();
+    let (policy_s, chain_s) = (
+        rec.policy_us * rec.queries as f64 * 1e-6,
+        rec.chain_us * rec.steps as f64 * 1e-6,
+    );
+    let (physics_s, render_s) = (
+        t.physics_s - timing0.physics_s,
+        (t.render_s - timing0.render_s) + (t.sync_s - timing0.sync_s),
+    );
+    rec.timing = Some(EpisodeTiming {
+        build_s: 0.0,
+        physics_s,
+        render_s,
+        renders: t.renders - timing0.renders,
+        policy_s,
+        chain_s,
+        io_s: 0.0,
+        other_s: (rec.wall_s - physics_s - render_s - policy_s - chain_s).max(0.0),
+    });
     rec
 }
 

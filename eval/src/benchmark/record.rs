@@ -80,6 +80,36 @@ pub struct InterventionStats {
     pub step_errors: usize,
 }
 
+/// The episode protocol a record ran under.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProtocolRecord {
+    /// Actions executed per policy query (`None`: the policy's whole chunk, the default).
+    pub actions_per_query: Option<usize>,
+    /// The step limit the episode ran under (the manifest's, the flag's, or the suite's).
+    pub max_steps: usize,
+}
+
+/// Where an episode-arm's wall time went, seconds.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+pub struct EpisodeTiming {
+    /// Building the scene (compiling the perturbed MJCF, the cameras' GL contexts), before `wall_s`.
+    pub build_s: f64,
+    /// Physics and control in the simulator's steps.
+    pub physics_s: f64,
+    /// Camera scenes synced and images drawn.
+    pub render_s: f64,
+    /// Observations drawn (with lazy rendering, one per policy query and video frame).
+    pub renders: u64,
+    /// The policy's queries.
+    pub policy_s: f64,
+    /// The ProbeAct chain's steps.
+    pub chain_s: f64,
+    /// Writing the episode's trace, after `wall_s`.
+    pub io_s: f64,
+    /// The rest of `wall_s`: the reset, scoring against the simulator, the loop itself.
+    pub other_s: f64,
+}
+
 /// One episode of one arm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
@@ -150,6 +180,13 @@ pub struct EpisodeRecord {
     /// cameras), so a run split over machines says which episodes ran where (absent in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub renderer: Option<String>,
+    /// The protocol it ran under (absent in records written before it was recorded: one query per step at
+    /// the suite's limit).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub protocol: Option<ProtocolRecord>,
+    /// Where its time went (absent in older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub timing: Option<EpisodeTiming>,
 }
 
 /// A seen track within this distance of the true pick object is taken to be it, metres (the state machine's
@@ -201,6 +238,8 @@ impl EpisodeRecord {
             chain_us: 0.0,
             policy_us: 0.0,
             renderer: None,
+            protocol: None,
+            timing: None,
         }
     }
 

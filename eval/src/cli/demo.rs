@@ -61,7 +61,7 @@ pub fn find_shipped(
 
 /// [`find_shipped`] from the process's environment and current folder; the error says what it looked at
 /// and names `flag`, which gives the file directly.
-fn shipped(name: &str, flag: &str) -> Result<PathBuf, String> {
+pub fn shipped(name: &str, flag: &str) -> Result<PathBuf, String> {
     let env_dir = std::env::var_os(WEIGHTS_DIR_ENV).map(PathBuf::from);
     let cwd = std::env::current_dir().unwrap_or_else(|_| PathBuf::from("."));
     find_shipped(name, env_dir.as_deref(), &cwd)
@@ -265,7 +265,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         shard_count: None,
         limit: None,
         max_steps: args.max_steps.or(expert.then_some(450)),
-        actions_per_query: 1,
+        actions_per_query: None,
         fast_render: false,
         trace: Some(args.out.join("traces")),
         quiet: false,

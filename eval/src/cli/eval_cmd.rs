@@ -135,12 +135,15 @@ pub struct EvalArgs {
     /// Only the first n episodes of the manifest (after sharding).
     #[arg(long)]
     pub limit: Option<usize>,
-    /// Policy actions per episode (default: the suite's limit).
+    /// Policy actions per episode (default: the manifest's `max_steps`, 600 in manifests made now; the suite's
+    /// OpenVLA-OFT limit for a manifest that sets none).
     #[arg(long)]
     pub max_steps: Option<usize>,
-    /// Actions executed per policy query (default 1; 0 = the whole chunk).
-    #[arg(long, default_value_t = 1)]
-    pub actions_per_query: usize,
+    /// Actions executed per policy query, in both arms (an ablation; default: the policy's whole chunk, as
+    /// BcPolicy was measured and OpenVLA-OFT's LIBERO protocol runs; the probe reads each query's hidden state,
+    /// the state machine and the filter act on every control step).
+    #[arg(long, value_parser = super::at_least_one)]
+    pub actions_per_query: Option<usize>,
     /// Render without multisampling.
     #[arg(long)]
     pub fast_render: bool,
@@ -411,8 +414,8 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     };
     let shard = Shard::resolve(args.shard, args.shard_count)?;
     let run_config = RunConfig {
-        max_steps: args.max_steps,
-        actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
+        max_steps: args.max_steps.or(manifest.config.max_steps),
+        actions_per_query: args.actions_per_query,
         probe_layer,
         perception,
         privileged_flush_target: true,
@@ -603,6 +606,7 @@ impl Worker {
             level: ep.level,
             split: split.to_string(),
         };
+        let built_at = std::time::Instant::now();
         let env = (|| -> Result<Env, EvalError> {
             let mut env = Env::with_perturbation(
                 paths,
@@ -624,10 +628,11 @@ impl Worker {
             }
             Ok(env)
         })();
+        let build_s = built_at.elapsed().as_secs_f64();
         match env {
             Ok(mut env) => {
                 let mut lines = Trace::default();
-                let rec = run_arm_observed(
+                let mut rec = run_arm_observed(
                     &mut env,
                     self.policy.as_mut(),
                     &mut self.chain,
@@ -640,6 +645,7 @@ impl Worker {
                         }
                     },
                 );
+                let io_at = std::time::Instant::now();
                 if let Some(dir) = trace {
                     // A trace that cannot be written is said on stderr; the episode's result stands.
                     let r = std::fs::create_dir_all(dir)
@@ -651,6 +657,10 @@ impl Worker {
                     if let Err(e) = r {
                         eprintln!("episode {} {arm:?}: trace not written: {e}", ep.id);
                     }
+                }
+                if let Some(t) = rec.timing.as_mut() {
+                    t.build_s = build_s;
+                    t.io_s = io_at.elapsed().as_secs_f64();
                 }
                 rec
             }

@@ -22,9 +22,9 @@ pub struct ManifestArgs {
     /// Episodes per task for every perturbed category (overrides the scale's counts).
     #[arg(long)]
     pub per_category: Option<usize>,
-    /// Nominal (unperturbed) episodes per task to add.
-    #[arg(long, default_value_t = 0)]
-    pub nominal: usize,
+    /// Nominal (unperturbed) episodes per task (default: the scale's, 1; 0 leaves them out).
+    #[arg(long)]
+    pub nominal: Option<usize>,
     /// Only these categories (comma-separated names: camera, robot_init, language, light, background,
     /// sensor_noise, layout, none).
     #[arg(long, value_delimiter = ',')]
@@ -35,6 +35,12 @@ pub struct ManifestArgs {
     /// Start of the seed stream.
     #[arg(long)]
     pub base_seed: Option<u64>,
+    /// Policy actions per episode, recorded in the manifest (default 600, the paper's LIBERO-plus timeout).
+    #[arg(long, value_parser = super::at_least_one, conflicts_with = "suite_limit")]
+    pub max_steps: Option<usize>,
+    /// Use each suite's OpenVLA-OFT step limit (220 for libero_spatial) instead of 600.
+    #[arg(long)]
+    pub suite_limit: bool,
     /// Output file (missing folders are created). An existing file is refused unless `--force`.
     #[arg(long)]
     pub out: PathBuf,
@@ -75,8 +81,10 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
             .collect::<Result<_, _>>()?;
     }
     if let Some(n) = args.per_category {
-        for v in c.episodes_per_task.values_mut() {
-            *v = n;
+        for (k, v) in c.episodes_per_task.iter_mut() {
+            if *k != Category::None {
+                *v = n;
+            }
         }
     }
     if !args.categories.is_empty() {
@@ -102,12 +110,23 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
                 .or_insert(args.per_category.unwrap_or(1));
         }
     }
-    if args.nominal > 0 {
-        c.episodes_per_task.insert(Category::None, args.nominal);
+    match args.nominal {
+        Some(0) => {
+            c.episodes_per_task.remove(&Category::None);
+        }
+        Some(n) => {
+            c.episodes_per_task.insert(Category::None, n);
+        }
+        None => {}
     }
     c.split.clone_from(&args.split);
     if let Some(s) = args.base_seed {
         c.base_seed = s;
+    }
+    if args.suite_limit {
+        c.max_steps = None;
+    } else if let Some(n) = args.max_steps {
+        c.max_steps = Some(n);
     }
     Ok(c)
 }
@@ -157,7 +176,9 @@ mod tests {
             scale: "default".into(),
             suites: Vec::new(),
             per_category: None,
-            nominal: 0,
+            nominal: None,
+            max_steps: None,
+            suite_limit: false,
             categories: Vec::new(),
             split: "eval".into(),
             base_seed: None,

@@ -113,6 +113,18 @@ pub fn progress(n: usize, unit: &str, quiet: bool) -> indicatif::ProgressBar {
     bar
 }
 
+/// A count of at least 1 (for `--actions-per-query`, where 0 would mean nothing).
+///
+/// # Errors
+/// Not a number, or 0.
+pub fn at_least_one(s: &str) -> Result<usize, String> {
+    match s.trim().parse::<usize>() {
+        Ok(0) => Err("must be at least 1".into()),
+        Ok(n) => Ok(n),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
+}
+
 /// A set of indices from `a..b` (end excluded), `a..=b`, `n`, or a comma list of those.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Range(Vec<usize>);

@@ -58,7 +58,7 @@ use self::animation::GifWriter;
 use self::film::Film;
 use self::overlay::Marks;
 use self::setup::{cfg, target};
-use super::demo::{SHIPPED_PROBE, SHIPPED_WEIGHTS};
+use super::demo::{shipped, SHIPPED_PROBE_FILE, SHIPPED_WEIGHTS_FILE};
 use super::eval_cmd::{arms, resolve_probe_layer, PolicyArgs, PolicyKind};
 use crate::benchmark::{run_arm_observed, EpisodeRecord, PerceptionSource, RunConfig};
 use crate::episode::episode_seed;
@@ -129,9 +129,9 @@ pub struct VideoArgs {
     /// Policy actions at most (default: the suite's limit for `bc`, 450 for `expert`, as `demo`).
     #[arg(long)]
     pub max_steps: Option<usize>,
-    /// Actions executed per policy query (default 1 as `eval`; 0 = the whole chunk).
-    #[arg(long, default_value_t = 1)]
-    pub actions_per_query: usize,
+    /// Actions executed per policy query (an ablation; default, as `eval`: the policy's whole chunk).
+    #[arg(long, value_parser = super::at_least_one)]
+    pub actions_per_query: Option<usize>,
     /// Render without multisampling (faster on software GL; the policy's own cameras too).
     #[arg(long)]
     pub fast_render: bool,
@@ -176,16 +176,18 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         _ => return Err(cfg("--arm", "one arm: baseline or probeact")),
     };
     let expert = args.policy.policy == PolicyKind::Expert;
-    let probe_path = args
-        .probe
-        .clone()
-        .unwrap_or_else(|| PathBuf::from(SHIPPED_PROBE));
-    let oracle = args.oracle || expert || (args.probe.is_none() && !probe_path.exists());
+    // The shipped files are found at run time (as `demo` finds them), never at a path compiled in.
+    let shipped_probe = shipped(SHIPPED_PROBE_FILE, "--probe");
+    let probe_path = match (&args.probe, &shipped_probe) {
+        (Some(p), _) => p.clone(),
+        (None, Ok(p)) => p.clone(),
+        (None, Err(_)) => PathBuf::new(),
+    };
+    let oracle = args.oracle || expert || (args.probe.is_none() && shipped_probe.is_err());
     if oracle && !args.oracle && !expert {
-        eprintln!(
-            "NOTE: no probe at {}; the chain's perception is the simulator oracle",
-            probe_path.display()
-        );
+        if let Err(why) = &shipped_probe {
+            eprintln!("NOTE: {why}; the chain's perception is the simulator oracle");
+        }
     }
     if expert && args.probe.is_some() {
         return Err(cfg(
@@ -198,9 +200,16 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         None => InterventionConfig::default(),
     };
     let mut target = target(args)?;
+    let default_weights = match args.policy.policy {
+        PolicyKind::Bc if args.policy.weights.is_none() => Some(
+            shipped(SHIPPED_WEIGHTS_FILE, "--weights")
+                .map_err(|reason| cfg("--weights", reason))?,
+        ),
+        _ => None,
+    };
     let built = args
         .policy
-        .build(Some(Path::new(SHIPPED_WEIGHTS)), oracle.then(Vec::new))?;
+        .build(default_weights.as_deref(), oracle.then(Vec::new))?;
     let (mut pol, policy_size) = (built.policy, built.image_size);
     let probe: Box<dyn Probe> = if oracle {
         Box::new(FixedProbe::default())
@@ -257,7 +266,7 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     let max_steps = args.max_steps.or(expert.then_some(450));
     let run = RunConfig {
         max_steps,
-        actions_per_query: (args.actions_per_query > 0).then_some(args.actions_per_query),
+        actions_per_query: args.actions_per_query,
         probe_layer: if oracle {
             args.probe_layer.unwrap_or(0)
         } else {

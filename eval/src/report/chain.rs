@@ -306,3 +306,53 @@ pub fn overhead_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
             spreads each query over the actions it returned (action chunking).");
     t
 }
+
+/// Where an episode-arm's wall time goes (records with timing only), per arm: medians over episode-arms.
+#[must_use]
+pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
+    let mut t = Table::new(
+        "time",
+        "Where an episode-arm's time goes (median seconds per episode-arm)",
+        &[
+            "arm",
+            "n",
+            "total",
+            "scene build",
+            "physics",
+            "rendering",
+            "renders",
+            "policy",
+            "chain",
+            "I/O",
+            "other",
+        ],
+    );
+    type Part = fn(&EpisodeRecord, &crate::benchmark::record::EpisodeTiming) -> f64;
+    let parts: [Part; 9] = [
+        |r, t| t.build_s + r.wall_s + t.io_s,
+        |_, t| t.build_s,
+        |_, t| t.physics_s,
+        |_, t| t.render_s,
+        |_, t| t.renders as f64,
+        |_, t| t.policy_s,
+        |_, t| t.chain_s,
+        |_, t| t.io_s,
+        |_, t| t.other_s,
+    ];
+    for (arm, recs) in arms {
+        let timed: Vec<(&EpisodeRecord, &crate::benchmark::record::EpisodeTiming)> = recs
+            .iter()
+            .filter_map(|r| r.timing.as_ref().map(|t| (*r, t)))
+            .collect();
+        let mut row = vec![arm.name().into(), timed.len().to_string()];
+        for (k, part) in parts.iter().enumerate() {
+            let v: Vec<f64> = timed.iter().map(|(r, t)| part(r, t)).collect();
+            row.push(opt(median(&v), if k == 4 { 0 } else { 2 }));
+        }
+        t.row(row);
+    }
+    t.note("total = scene build + the episode (`wall_s`) + writing its trace; rendering is syncing the camera \
+            scenes every step plus drawing the observations the policy (or a video) reads; `renders` counts \
+            those draws. Each column is its own median, so the parts need not sum to the total.");
+    t
+}

@@ -89,13 +89,29 @@ fn header(records: &[EpisodeRecord], paired: usize) -> String {
     format!(
         "# ProbeAct benchmark report\n\n\
          - records: {} ({} manifest episodes, {} paired: both arms, neither errored)\n\
-         - suites: {}\n- splits: {}\n- perception: {}\n- episode seeds: {lo}..={hi}\n\n",
+         - suites: {}\n- splits: {}\n- perception: {}\n- episode seeds: {lo}..={hi}\n\
+         - protocol: {}\n- step limit: {}\n\n",
         records.len(),
         ids.len(),
         paired,
         set(|r| r.suite.clone()),
         set(|r| r.split.clone()),
         set(|r| format!("{:?}", r.perception).to_lowercase()),
+        set(|r| match r.protocol {
+            Some(p) => match p.actions_per_query {
+                None => "the policy's whole chunk per query".into(),
+                Some(n) => format!("{n} action(s) per query (ablation)"),
+            },
+            None =>
+                "unrecorded (records before protocols were recorded: 1 action per query)".into(),
+        }),
+        set(|r| match r.protocol {
+            Some(p) if p.max_steps == probeact_sim_libero::perturb::PAPER_MAX_STEPS => {
+                format!("{} (the paper's LIBERO-plus timeout)", p.max_steps)
+            }
+            Some(p) => format!("{} policy actions", p.max_steps),
+            None => "unrecorded (the suite's OpenVLA-OFT limit)".into(),
+        }),
     )
 }
 
@@ -135,6 +151,7 @@ pub fn report_with(
         success::broken_table(&paired, |r| attribution::attribute(r, &options.attribution)),
         attr,
         chain::overhead_table(&arms),
+        chain::time_table(&arms),
     ];
     std::fs::create_dir_all(out_dir).map_err(|source| EvalError::Io {
         path: out_dir.to_path_buf(),

@@ -53,7 +53,11 @@ pub struct Env {
     timer: ObsTimer,
     proprio: [f64; 8],
     cameras: Option<crate::render::Cameras>,
+    /// The images of the latest policy observation, once drawn.
     images: Option<crate::render::Images>,
+    /// The sensor-noise frame index of the latest policy observation while it is synced but not drawn yet.
+    pending: Option<u64>,
+    timing: EnvTiming,
     burners: Vec<Burner>,
     /// qpos / qvel widths the init states fill (the whole model unless a distractor was added).
     init_nq: usize,
@@ -62,6 +66,21 @@ pub struct Env {
     frame: u64,
     /// The perturbation and its precomputed ids (None: nominal, and every hook below is skipped).
     applied: Option<Box<perturbed::Applied>>,
+}
+
+/// Where an env's time went, seconds, summed since it was made.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct EnvTiming {
+    /// Physics and control in [`Env::step`] (scene syncs excluded).
+    pub physics_s: f64,
+    /// Copying states into the camera scenes (every policy observation, with cameras).
+    pub sync_s: f64,
+    /// Drawing and reading back images ([`Env::render_images`]).
+    pub render_s: f64,
+    /// Steps taken.
+    pub steps: u64,
+    /// Observations drawn.
+    pub renders: u64,
 }
 
 fn id(model: &MjModel, kind: MjtObjBase, name: &str, what: &'static str) -> Result<usize> {
@@ -156,6 +175,8 @@ impl Env {
             proprio: [0.0; 8],
             cameras: None,
             images: None,
+            pending: None,
+            timing: EnvTiming::default(),
             burners,
             init_nq,
             init_nv,
@@ -268,6 +289,8 @@ impl Env {
         let arm = [
             action[0], action[1], action[2], action[3], action[4], action[5],
         ];
+        let t0 = std::time::Instant::now();
+        let sync_before = self.timing.sync_s;
         for sub in 0..SUBSTEPS {
             // robosuite runs mj_forward, the controller, then mj_step (which repeats the forward with the new
             // controls). mj_step1 / mj_step2 compute the same stages once each, in the same order, so the state
@@ -300,21 +323,49 @@ impl Env {
         }
         self.post_process();
         self.steps += 1;
+        // Physics is the step's time less the scene syncs it made.
+        self.timing.physics_s += t0.elapsed().as_secs_f64() - (self.timing.sync_s - sync_before);
+        self.timing.steps += 1;
         Ok(self.result())
     }
 
-    /// Turns on the two policy cameras; their images are then rendered whenever the policy observation is
-    /// sampled and read with [`Env::images`].
+    /// Turns on the two policy cameras. Each policy observation then copies the state into their scenes
+    /// (cheap); the images are drawn only when read, by [`Env::render_images`] (see there).
     pub fn enable_cameras(&mut self, config: crate::render::CameraConfig) -> Result<()> {
         self.cameras = Some(crate::render::Cameras::new(self.data.model(), config)?);
         self.sample_policy_obs()
     }
 
-    /// The camera images of the last policy observation (None until [`Env::enable_cameras`]); under a
-    /// sensor-noise perturbation the `agentview` image is the corrupted one (frame index = observations since the
-    /// reset), the wrist image never is.
+    /// The camera images of the latest policy observation if they have been drawn ([`Env::render_images`]);
+    /// `None` without cameras, or while the latest observation is not drawn yet.
     pub fn images(&self) -> Option<&crate::render::Images> {
-        self.images.as_ref()
+        self.images.as_ref().filter(|_| self.pending.is_none())
+    }
+
+    /// The camera images of the latest policy observation, drawn now if they were not yet (`None` without
+    /// cameras). Drawing only what is read (a policy query, a video frame) instead of every step is where a
+    /// chunked episode saves most of its time on software GL; the image is byte-identical to one drawn at the
+    /// step itself, because the scenes were synced then. Under a sensor-noise perturbation the `agentview`
+    /// image is the corrupted one, its frame index the number of observations sampled since the reset before
+    /// this one (drawn or not), as when every observation was drawn; the wrist image never is.
+    pub fn render_images(&mut self) -> Result<Option<&crate::render::Images>> {
+        if let (Some(frame), Some(c)) = (self.pending, self.cameras.as_mut()) {
+            let t = std::time::Instant::now();
+            let mut images = c.draw()?;
+            if let Some(a) = &self.applied {
+                images.agentview = a.perturbation.agentview_image(images.agentview, frame)?;
+            }
+            self.images = Some(images);
+            self.pending = None;
+            self.timing.render_s += t.elapsed().as_secs_f64();
+            self.timing.renders += 1;
+        }
+        Ok(self.images.as_ref())
+    }
+
+    /// Time spent since the env was made (physics, scene syncs, drawing), for overhead tables.
+    pub fn timing(&self) -> EnvTiming {
+        self.timing
     }
 
     /// LIBERO's `_post_process` + `set_visualization`: a stove's burner site alpha becomes `1 − alpha` when its
@@ -350,14 +401,12 @@ impl Env {
         let f = self.ids.finger_qpos.map(|a| d.qpos()[a]);
         self.proprio = [p[0], p[1], p[2], aa[0], aa[1], aa[2], f[0], f[1]];
         if let Some(c) = self.cameras.as_mut() {
-            let mut images = c.render(&mut self.data)?;
-            if let Some(a) = &self.applied {
-                images.agentview = a
-                    .perturbation
-                    .agentview_image(images.agentview, self.frame)?;
-            }
+            let t = std::time::Instant::now();
+            c.sync(&mut self.data)?;
+            self.timing.sync_s += t.elapsed().as_secs_f64();
+            self.pending = Some(self.frame);
+            self.images = None;
             self.frame += 1;
-            self.images = Some(images);
         }
         Ok(())
     }

@@ -36,7 +36,7 @@ pub use camera::{camera_pose, CameraPerturb, CameraPose};
 pub use language::paraphrase;
 pub use layout::{region_shift, shift_regions, LayoutPerturb};
 pub use light::LightPerturb;
-pub use manifest::{Episode, Manifest, ManifestConfig};
+pub use manifest::{Episode, Manifest, ManifestConfig, PAPER_MAX_STEPS};
 pub use noise::{NoiseKind, SensorNoise};
 pub use robot_init::{RobotInitPerturb, DEFAULT_QPOS};
 

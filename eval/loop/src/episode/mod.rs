@@ -30,8 +30,19 @@ pub trait Environment {
     type Error: std::error::Error + Send + Sync + 'static;
 
     /// What the policy and the chain see now: images, proprioception, kinematics, the instruction. The loop
-    /// sets [`Observation::step`] itself.
+    /// sets [`Observation::step`] itself. Between control steps the loop reads only the kinematics; the images
+    /// it hands the policy are the ones [`prepare_observation`](Environment::prepare_observation) readied.
     fn observe(&self) -> Observation<'_>;
+
+    /// Called before each policy query, so that an environment whose cameras render only what is looked at
+    /// (a simulator on software GL) draws the current images now; [`observe`](Environment::observe) then
+    /// carries them. The default does nothing (a robot's cameras deliver images anyway).
+    ///
+    /// # Errors
+    /// The environment's own (a failed render).
+    fn prepare_observation(&mut self) -> Result<(), Self::Error> {
+        Ok(())
+    }
 
     /// Executes one action; `Ok(true)` when the task is accomplished after it.
     ///
@@ -274,6 +285,8 @@ fn body<E: Environment>(
         c.chain.reset(ep.subtasks);
     }
     while ep.steps < config.max_steps {
+        // Readying the images (a lazy renderer draws them now) is the environment's time, not the policy's.
+        env.prepare_observation().map_err(LoopError::env)?;
         let t = Instant::now();
         let (out, oracle) = {
             let mut obs = env.observe();

@@ -123,6 +123,68 @@ impl BcConfig {
     pub fn seq_len(&self) -> usize {
         CAMERAS * self.image_tokens() + self.max_words + 1 + self.chunk
     }
+
+    /// The FLOPs of one query by part ([`QueryFlops`]); [`QueryFlops::total`] is the floor's numerator.
+    pub fn flops_per_query(&self) -> QueryFlops {
+        let (t, d) = (self.seq_len() as u64, self.dim as u64);
+        let stages = self.stem_stages().unwrap_or(0);
+        let (mut side, mut c_in, mut stem) = (self.image_size as u64, 3u64, 0u64);
+        for i in 0..stages {
+            let c_out = d >> (stages - 1 - i);
+            side /= 2;
+            stem += 2 * CAMERAS as u64 * side * side * c_out * c_in * 9;
+            c_in = c_out;
+        }
+        let h = self.mlp_ratio as u64 * d;
+        QueryFlops {
+            stem,
+            embed: 2 * PROPRIO_DIM as u64 * d,
+            qkv: 2 * t * d * 3 * d,
+            proj: 2 * t * d * d,
+            scores: 2 * t * t * d,
+            weighted_sum: 2 * t * t * d,
+            mlp: 2 * 2 * t * d * h,
+            layers: self.layers as u64,
+            head: 2 * self.chunk as u64 * d * ACTION_DIM as u64,
+        }
+    }
+}
+
+/// Floating-point operations of one query (batch 1) by part: every matrix product and convolution at 2 FLOP
+/// per multiply-add, over the padded sequence [`BcConfig::seq_len`]. Element-wise work (norms, GELU, softmax,
+/// residual and embedding additions, biases) and lookups are not counted: they are O(T · d), not O(T · d²).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QueryFlops {
+    /// The convolutional stem, both cameras.
+    pub stem: u64,
+    /// Token embedding: the proprio projection (word and position embeddings are lookups and additions).
+    pub embed: u64,
+    /// One layer's QKV projection, `T × d · d × 3d`.
+    pub qkv: u64,
+    /// One layer's output projection, `T × d · d × d`.
+    pub proj: u64,
+    /// One layer's attention scores, `Q · Kᵀ` over all heads: `T × T × d`.
+    pub scores: u64,
+    /// One layer's weighted sum of values, `softmax · V`: `T × T × d`.
+    pub weighted_sum: u64,
+    /// One layer's MLP, `T × d · d × 4d` and back.
+    pub mlp: u64,
+    /// Encoder layers.
+    pub layers: u64,
+    /// The action head on the `chunk` query tokens.
+    pub head: u64,
+}
+
+impl QueryFlops {
+    /// One encoder layer.
+    pub fn per_layer(&self) -> u64 {
+        self.qkv + self.proj + self.scores + self.weighted_sum + self.mlp
+    }
+
+    /// The whole query.
+    pub fn total(&self) -> u64 {
+        self.stem + self.embed + self.layers * self.per_layer() + self.head
+    }
 }
 
 /// Where training runs.
@@ -267,6 +329,26 @@ mod tests {
         BcTrainConfig::default()
             .validate()
             .expect("default train config");
+    }
+
+    #[test]
+    fn flops_of_the_default_query_by_hand() {
+        // T = 2 · 256 + 24 + 1 + 8 = 545 tokens, d = 192, 6 layers, MLP 768.
+        let f = BcConfig::default().flops_per_query();
+        // Stem, two cameras: 3→48 at 64², 48→96 at 32², 96→192 at 16², 2 FLOP · c_in · 9 · c_out per pixel.
+        let stem = 2 * (2 * 3 * 9 * 48 * 4096 + 2 * 48 * 9 * 96 * 1024 + 2 * 96 * 9 * 192 * 256);
+        assert_eq!(stem, 360_972_288);
+        assert_eq!(f.stem, stem);
+        assert_eq!(f.embed, 2 * 8 * 192);
+        assert_eq!(f.qkv, 120_545_280); // 2 · 545 · 192 · 576
+        assert_eq!(f.proj, 40_181_760); // 2 · 545 · 192 · 192
+        assert_eq!(f.scores, 114_057_600); // 2 · 545 · 545 · 192
+        assert_eq!(f.weighted_sum, 114_057_600);
+        assert_eq!(f.mlp, 321_454_080); // 2 · 2 · 545 · 192 · 768
+        assert_eq!(f.per_layer(), 710_296_320);
+        assert_eq!(f.head, 2 * 8 * 192 * 7);
+        assert_eq!(f.total(), 360_972_288 + 3_072 + 6 * 710_296_320 + 21_504);
+        assert_eq!(f.total(), 4_622_774_784);
     }
 
     #[test]

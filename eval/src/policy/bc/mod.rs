@@ -83,9 +83,13 @@ pub mod tokenizer;
 pub mod train;
 
 #[cfg(test)]
+mod parity;
+#[cfg(test)]
+mod profile_tmp;
+#[cfg(test)]
 mod tests;
 
-pub use config::{BcConfig, BcTrainConfig, TrainDevice};
+pub use config::{BcConfig, BcTrainConfig, QueryFlops, TrainDevice};
 pub use net::BcNet;
 pub use norm::Normalizer;
 pub use tokenizer::Tokenizer;

@@ -443,3 +443,70 @@ mod tests {
         assert!(!a.allclose(&c2, 1e-6, 1e-6, false));
     }
 }
+
+// PROFILE_TMP_BEGIN
+#[cfg(test)]
+#[allow(clippy::unwrap_used, missing_docs)]
+impl BcNet {
+    pub(crate) fn profile_parts(&self, input: &NetInput) {
+        use std::time::Instant;
+        let n = 30;
+        let time = |f: &mut dyn FnMut()| {
+            for _ in 0..3 { f(); }
+            let mut v: Vec<f64> = (0..n).map(|_| { let t = Instant::now(); f(); t.elapsed().as_secs_f64() * 1e3 }).collect();
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            v[n / 2]
+        };
+        let images = &input.images;
+        let (b, side) = (1i64, self.config.image_size as i64);
+        let x0 = images.reshape([b * 2, side, side, 3]).permute([0, 3, 1, 2]).to_kind(Kind::Float);
+        eprintln!("stem input convert: {:.3}", time(&mut || { let _ = (images.reshape([b * 2, side, side, 3]).permute([0, 3, 1, 2]).to_kind(Kind::Float) / 255.0 - 0.5) / 0.25; }));
+        let mut x = (x0 / 255.0 - 0.5) / 0.25;
+        for (i, conv) in self.stem.iter().enumerate() {
+            let xi = x.shallow_clone();
+            eprintln!("conv{i}: {:.3}", time(&mut || { let _ = xi.conv2d(&conv.w, Some(&conv.b), [2, 2], [1, 1], [1, 1], 1); }));
+            x = xi.conv2d(&conv.w, Some(&conv.b), [2, 2], [1, 1], [1, 1], 1);
+            if let Some(nn) = &conv.norm {
+                let xi = x.shallow_clone();
+                eprintln!("  groupnorm{i}: {:.3}", time(&mut || { let _ = xi.group_norm(STEM_GROUPS.min(conv.w.size()[0]), Some(&nn.w), Some(&nn.b), EPS, true); }));
+                let y = xi.group_norm(STEM_GROUPS.min(conv.w.size()[0]), Some(&nn.w), Some(&nn.b), EPS, true);
+                eprintln!("  gelu{i}: {:.3}", time(&mut || { let _ = y.gelu("none"); }));
+                x = y.gelu("none");
+            }
+        }
+        let d = self.config.dim as i64;
+        let mut xx = Tensor::randn([1, self.config.seq_len() as i64, d], (Kind::Float, Device::Cpu));
+        let t = xx.size()[1];
+        let keep = Tensor::ones([1, 1, 1, t], (Kind::Bool, Device::Cpu));
+        let _ = keep.narrow(3, 529, 7).fill_(0);
+        let (heads, hd) = (self.config.heads as i64, d / self.config.heads as i64);
+        let blk = &self.blocks[0];
+        eprintln!("ln1: {:.3}", time(&mut || { let _ = blk.ln1.layer(&xx).unwrap(); }));
+        let y = blk.ln1.layer(&xx).unwrap();
+        eprintln!("qkv linear: {:.3}", time(&mut || { let _ = blk.qkv.forward(&y).unwrap(); }));
+        let qkv = blk.qkv.forward(&y).unwrap().view([1, t, 3, heads, hd]).permute([2, 0, 3, 1, 4]);
+        let (q, k, v) = (qkv.get(0), qkv.get(1), qkv.get(2));
+        eprintln!("sdpa mask (strided q,k,v): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&q, &k, &v, Some(&keep), 0.0, false, None, false); }));
+        eprintln!("sdpa nomask (strided): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&q, &k, &v, None::<Tensor>, 0.0, false, None, false); }));
+        let (qc, kc, vc) = (q.contiguous(), k.contiguous(), v.contiguous());
+        eprintln!("sdpa mask (contig): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&qc, &kc, &vc, Some(&keep), 0.0, false, None, false); }));
+        eprintln!("sdpa nomask (contig): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&qc, &kc, &vc, None::<Tensor>, 0.0, false, None, false); }));
+        let att = Tensor::scaled_dot_product_attention(&q, &k, &v, Some(&keep), 0.0, false, None, false);
+        eprintln!("att transpose reshape: {:.3}", time(&mut || { let _ = att.transpose(1, 2).reshape([1, t, d]); }));
+        let a2 = att.transpose(1, 2).reshape([1, t, d]);
+        eprintln!("proj: {:.3}", time(&mut || { let _ = blk.proj.forward(&a2).unwrap(); }));
+        eprintln!("residual add: {:.3}", time(&mut || { let _ = &xx + &a2; }));
+        eprintln!("ln2: {:.3}", time(&mut || { let _ = blk.ln2.layer(&xx).unwrap(); }));
+        eprintln!("fc1: {:.3}", time(&mut || { let _ = blk.fc1.forward(&y).unwrap(); }));
+        let h = blk.fc1.forward(&y).unwrap();
+        eprintln!("gelu: {:.3}", time(&mut || { let _ = h.gelu("none"); }));
+        eprintln!("gelu tanh: {:.3}", time(&mut || { let _ = h.gelu("tanh"); }));
+        let h = h.gelu("none");
+        eprintln!("fc2: {:.3}", time(&mut || { let _ = blk.fc2.forward(&h).unwrap(); }));
+        eprintln!("fc2 (2d view): {:.3}", time(&mut || { let _ = h.view([t, -1]).linear(&blk.fc2.w, Some(&blk.fc2.b)); }));
+        eprintln!("fc2 addmm: {:.3}", time(&mut || { let _ = blk.fc2.b.addmm(&h.view([t, -1]), &blk.fc2.w.tr()); }));
+        xx = xx + 1.0;
+        let _ = xx;
+    }
+}
+// PROFILE_TMP_END

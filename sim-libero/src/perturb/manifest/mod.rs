@@ -44,27 +44,41 @@ pub struct ManifestConfig {
     /// without the field (written before it existed) drew from all 50 and reads as `[0, 50)`.
     #[serde(default = "all_init_states")]
     pub init_states: [usize; 2],
+    /// Policy actions per episode (default [`PAPER_MAX_STEPS`], the paper's LIBERO-plus timeout, which leaves
+    /// room for a retry after a failure); `None`: each suite's OpenVLA-OFT limit (220 for libero_spatial). A
+    /// manifest file without the field (written before it existed) ran at the suite limits and reads as `None`.
+    #[serde(default)]
+    pub max_steps: Option<usize>,
 }
+
+/// The paper's episode timeout on LIBERO-plus (its Table 4: rescued episodes finish in ~197 steps on average,
+/// baseline successes in ~255).
+pub const PAPER_MAX_STEPS: usize = 600;
 
 fn all_init_states() -> [usize; 2] {
     [0, NUM_INIT_STATES]
 }
 
 impl Default for ManifestConfig {
-    /// The default manifest: libero_spatial × 10 tasks × 7 categories × 1 = 70 episodes (140 runs for baseline +
-    /// ProbeAct), sized for this project's 2-core machine: the demo measured ~113 s per episode and arm per worker
-    /// with the shipped BcPolicy (`results/demo-2026-12-13-b`), so ≈ 2.2 h on 2 workers. libero_spatial is the
-    /// suite the shipped policy is trained on; the four evaluation suites at 1 per category and task (280
-    /// episodes) would take ≈ 9 h here. `paper_scale` covers all four.
+    /// The default manifest: libero_spatial × 10 tasks × (7 perturbed categories + nominal) × 1 = 80 episodes
+    /// (160 runs for baseline + ProbeAct) at the paper's 600-step limit. libero_spatial is the suite the
+    /// shipped policy is trained on; `paper_scale` covers all four evaluation suites.
     fn default() -> Self {
         Self {
             name: "default".into(),
             split: "eval".into(),
             suites: vec![Suite::Spatial],
-            episodes_per_task: Category::PERTURBED.iter().map(|c| (*c, 1)).collect(),
+            // Every perturbed category and the nominal one, so a report always shows the policy's nominal rate
+            // beside the perturbed ones.
+            episodes_per_task: Category::PERTURBED
+                .iter()
+                .chain([&Category::None])
+                .map(|c| (*c, 1))
+                .collect(),
             base_seed: 20_261_213,
             exclude_seeds: BTreeSet::new(),
             init_states: [0, 25],
+            max_steps: Some(PAPER_MAX_STEPS),
         }
     }
 }
@@ -75,10 +89,14 @@ impl ManifestConfig {
     /// (rounded) = 251, i.e. 10,040 episodes.
     pub fn paper_scale() -> Self {
         let counts = [40, 39, 38, 29, 27, 40, 38];
+        let mut episodes_per_task: BTreeMap<Category, usize> =
+            Category::PERTURBED.iter().copied().zip(counts).collect();
+        // Plus one nominal episode per task: the policy's unperturbed rate beside the perturbed ones.
+        episodes_per_task.insert(Category::None, 1);
         Self {
             name: "paper_scale".into(),
             suites: Suite::EVAL.to_vec(),
-            episodes_per_task: Category::PERTURBED.iter().copied().zip(counts).collect(),
+            episodes_per_task,
             ..Self::default()
         }
     }

@@ -29,9 +29,18 @@ fn inputs() -> ManifestInputs {
 #[test]
 fn default_and_paper_scale_sizes() {
     let d = Manifest::build(&ManifestConfig::default(), &inputs()).unwrap();
-    assert_eq!(d.episodes.len(), 70);
+    // 10 tasks × (7 perturbed categories + nominal), at the paper's 600 steps.
+    assert_eq!(d.episodes.len(), 80);
+    assert_eq!(d.config.max_steps, Some(PAPER_MAX_STEPS));
+    assert_eq!(
+        d.episodes
+            .iter()
+            .filter(|e| e.category == Category::None)
+            .count(),
+        10
+    );
     let p = Manifest::build(&ManifestConfig::paper_scale(), &inputs()).unwrap();
-    assert_eq!(p.episodes.len(), 10_040);
+    assert_eq!(p.episodes.len(), 10_040 + 40);
     // Every level of the level-bearing categories and every noise kind occurs at paper scale.
     for c in [Category::Camera, Category::RobotInit, Category::Light] {
         let levels: BTreeSet<u8> = p
@@ -99,7 +108,7 @@ fn missing_paraphrases_are_named() {
     // Without the language category the same inputs are fine.
     let mut c = ManifestConfig::default();
     c.episodes_per_task.remove(&Category::Language);
-    assert_eq!(Manifest::build(&c, &i).unwrap().episodes.len(), 60);
+    assert_eq!(Manifest::build(&c, &i).unwrap().episodes.len(), 70);
     let c = ManifestConfig {
         suites: vec![Suite::Ninety],
         ..Default::default()
@@ -137,7 +146,7 @@ fn default_manifest_from_installed_data() {
     let i = ManifestInputs::from_data(&paths, &Suite::EVAL).unwrap();
     assert_eq!(i.tasks.len(), 40);
     let m = Manifest::build(&ManifestConfig::default(), &i).unwrap();
-    assert_eq!(m.episodes.len(), 70);
+    assert_eq!(m.episodes.len(), 80);
 }
 
 /// Init states: the default holds out the rows the built-in policy's demonstrations are drawn around; a bad
@@ -177,7 +186,10 @@ fn scratch(name: &str) -> std::path::PathBuf {
 
 /// The default manifest of the synthetic inputs as JSON.
 fn default_json() -> serde_json::Value {
-    serde_json::to_value(Manifest::build(&ManifestConfig::default(), &inputs()).unwrap()).unwrap()
+    // The seven perturbed categories only, so episode 0 is a camera one.
+    let mut c = ManifestConfig::default();
+    c.episodes_per_task.remove(&Category::None);
+    serde_json::to_value(Manifest::build(&c, &inputs()).unwrap()).unwrap()
 }
 
 /// The index of the first episode of `v` that `pred` accepts.
