@@ -195,19 +195,21 @@ where
         rec.policy_us * rec.queries as f64 * 1e-6,
         rec.chain_us * rec.steps as f64 * 1e-6,
     );
-    let (physics_s, render_s) = (
+    let (physics_s, render_s, sync_s) = (
         t.physics_s - timing0.physics_s,
-        (t.render_s - timing0.render_s) + (t.sync_s - timing0.sync_s),
+        t.render_s - timing0.render_s,
+        t.sync_s - timing0.sync_s,
     );
     rec.timing = Some(EpisodeTiming {
         build_s: 0.0,
         physics_s,
         render_s,
+        sync_s,
         renders: t.renders - timing0.renders,
         policy_s,
         chain_s,
         io_s: 0.0,
-        other_s: (rec.wall_s - physics_s - render_s - policy_s - chain_s).max(0.0),
+        other_s: (rec.wall_s - physics_s - render_s - sync_s - policy_s - chain_s).max(0.0),
     });
     rec
 }

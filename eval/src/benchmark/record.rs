@@ -96,8 +96,11 @@ pub struct EpisodeTiming {
     pub build_s: f64,
     /// Physics and control in the simulator's steps.
     pub physics_s: f64,
-    /// Camera scenes synced and images drawn.
+    /// Images drawn and read back (the observations the policy read).
     pub render_s: f64,
+    /// Camera scenes synced (every policy observation, read or not).
+    #[serde(default)]
+    pub sync_s: f64,
     /// Observations drawn (with lazy rendering, one per policy query and video frame).
     pub renders: u64,
     /// The policy's queries.

@@ -223,6 +223,17 @@ pub fn jobs(
         .collect()
 }
 
+/// BcPolicy's weights when `--weights` is not given: the shipped file, found at run time as `demo` finds it
+/// (`eval/weights/` in the current folder or one above it, or `$PROBEACT_WEIGHTS_DIR`).
+fn default_weights(args: &EvalArgs) -> Option<PathBuf> {
+    match (args.policy.policy, &args.policy.weights) {
+        (PolicyKind::Bc, None) => {
+            super::demo::shipped(super::demo::SHIPPED_WEIGHTS_FILE, "--weights").ok()
+        }
+        _ => None,
+    }
+}
+
 /// The sha256s of the weight file (BcPolicy) and the probe file (probe perception), each verified against
 /// the manifest beside it first ([`checksum::verify_or_warn`]).
 fn checked_files(
@@ -231,7 +242,7 @@ fn checked_files(
 ) -> Result<(Option<String>, Option<String>), EvalError> {
     let weights = match args.policy.policy {
         PolicyKind::Bc => Some(checksum::verify_or_warn(
-            &args.policy.weights_or(None)?,
+            &args.policy.weights_or(default_weights(args).as_deref())?,
             "weight file",
         )?),
         _ => None,
@@ -575,7 +586,9 @@ impl Worker {
         subtasks: usize,
     ) -> Result<Self, EvalError> {
         let hidden = args.oracle.then(Vec::new);
-        let built = args.policy.build(None, hidden)?;
+        let built = args
+            .policy
+            .build(default_weights(args).as_deref(), hidden)?;
         let probe: Box<dyn Probe> = match (&args.probe, args.oracle) {
             (Some(p), false) => Box::new(TrainedProbe::load(p, tch::Device::Cpu)?),
             _ => Box::new(FixedProbe::default()),

@@ -328,10 +328,11 @@ pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
         ],
     );
     type Part = fn(&EpisodeRecord, &crate::benchmark::record::EpisodeTiming) -> f64;
-    let parts: [Part; 9] = [
+    let parts: [Part; 10] = [
         |r, t| t.build_s + r.wall_s + t.io_s,
         |_, t| t.build_s,
         |_, t| t.physics_s,
+        |_, t| t.sync_s,
         |_, t| t.render_s,
         |_, t| t.renders as f64,
         |_, t| t.policy_s,
@@ -347,12 +348,12 @@ pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
         let mut row = vec![arm.name().into(), timed.len().to_string()];
         for (k, part) in parts.iter().enumerate() {
             let v: Vec<f64> = timed.iter().map(|(r, t)| part(r, t)).collect();
-            row.push(opt(median(&v), if k == 4 { 0 } else { 2 }));
+            row.push(opt(median(&v), if k == 5 { 0 } else { 2 }));
         }
         t.row(row);
     }
-    t.note("total = scene build + the episode (`wall_s`) + writing its trace; rendering is syncing the camera \
-            scenes every step plus drawing the observations the policy (or a video) reads; `renders` counts \
-            those draws. Each column is its own median, so the parts need not sum to the total.");
+    t.note("total = scene build + the episode (`wall_s`) + writing its trace; scene sync copies the state into \
+            the camera scenes at every observation, drawing rasterises the observations the policy reads \
+            (`draws` of them). Each column is its own median, so the parts need not sum to the total.");
     t
 }

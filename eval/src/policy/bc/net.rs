@@ -448,63 +448,517 @@ mod tests {
 #[cfg(test)]
 #[allow(clippy::unwrap_used, missing_docs)]
 impl BcNet {
+    pub(crate) fn profile_real(&self, input: &NetInput) {
+        use std::time::Instant;
+        let ctx = "p";
+        let mut acc = std::collections::BTreeMap::<&str, f64>::new();
+        let reps = 20;
+        for _ in 0..reps {
+            let mut tick = Instant::now();
+            let mut lap = |name: &'static str, acc: &mut std::collections::BTreeMap<&str, f64>| {
+                let e = tick.elapsed().as_secs_f64() * 1e3;
+                *acc.entry(name).or_default() += e / reps as f64;
+                tick = Instant::now();
+            };
+            let img = self.patch_tokens(&input.images).unwrap();
+            lap("0 stem", &mut acc);
+            let b = 1;
+            let (l, d) = (self.config.max_words as i64, self.config.dim as i64);
+            let words = Tensor::f_embedding(&self.word_emb, &input.words, -1, false, false)
+                .ctx(ctx)
+                .unwrap()
+                + self.word_pos.unsqueeze(0);
+            let proprio = self
+                .proprio
+                .forward(&input.proprio.to_kind(Kind::Float))
+                .unwrap()
+                .unsqueeze(1);
+            let queries = self
+                .queries
+                .unsqueeze(0)
+                .expand([b, self.config.chunk as i64, d], false);
+            let mut x = Tensor::cat(&[img, words, proprio, queries], 1);
+            let t = x.size()[1];
+            let n_img = (CAMERAS * self.config.image_tokens()) as i64;
+            let keep = Tensor::cat(
+                &[
+                    Tensor::ones([b, n_img], (Kind::Bool, x.device())),
+                    input.words.ne(super::tokenizer::PAD),
+                    Tensor::ones([b, t - n_img - l], (Kind::Bool, x.device())),
+                ],
+                1,
+            )
+            .view([b, 1, 1, t]);
+            lap("1 embed", &mut acc);
+            let (heads, hd) = (self.config.heads as i64, d / self.config.heads as i64);
+            for blk in &self.blocks {
+                let y = blk.ln1.layer(&x).unwrap();
+                lap("2 ln", &mut acc);
+                let qkv = blk
+                    .qkv
+                    .forward(&y)
+                    .unwrap()
+                    .view([b, t, 3, heads, hd])
+                    .permute([2, 0, 3, 1, 4]);
+                lap("3 qkv", &mut acc);
+                let att = Tensor::scaled_dot_product_attention(
+                    &qkv.get(0),
+                    &qkv.get(1),
+                    &qkv.get(2),
+                    Some(&keep),
+                    0.0,
+                    false,
+                    None,
+                    false,
+                )
+                .transpose(1, 2)
+                .reshape([b, t, d]);
+                lap("4 sdpa", &mut acc);
+                let pr = blk.proj.forward(&att).unwrap();
+                lap("5 proj", &mut acc);
+                x = &x + pr;
+                lap("6 add", &mut acc);
+                let y = blk.ln2.layer(&x).unwrap();
+                lap("2 ln", &mut acc);
+                let h = blk.fc1.forward(&y).unwrap();
+                lap("7 fc1", &mut acc);
+                let h = h.gelu("none");
+                lap("8 gelu", &mut acc);
+                let o = blk.fc2.forward(&h).unwrap();
+                lap("9 fc2", &mut acc);
+                x = &x + o;
+                lap("6 add", &mut acc);
+            }
+            let q = self.config.chunk as i64;
+            let _ = self
+                .head
+                .forward(&self.ln_f.layer(&x.narrow(1, t - q, q)).unwrap())
+                .unwrap();
+            lap("z head", &mut acc);
+        }
+        let tot: f64 = acc.values().sum();
+        for (k, v) in &acc {
+            eprintln!("real {k}: {v:.3} ms");
+        }
+        eprintln!("real total {tot:.2}");
+    }
+
+    pub(crate) fn profile_attn(&self) {
+        use std::time::Instant;
+        let n = 30;
+        let time = |f: &mut dyn FnMut()| {
+            for _ in 0..3 {
+                f();
+            }
+            let mut v: Vec<f64> = (0..n)
+                .map(|_| {
+                    let t = Instant::now();
+                    f();
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
+            v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            v[n / 2]
+        };
+        let t = 538i64;
+        for kind in [Kind::Float, Kind::BFloat16] {
+            let q = Tensor::randn([1, 6, t, 32], (Kind::Float, Device::Cpu)).to_kind(kind);
+            let k = Tensor::randn([1, 6, t, 32], (Kind::Float, Device::Cpu)).to_kind(kind);
+            let v = Tensor::randn([1, 6, t, 32], (Kind::Float, Device::Cpu)).to_kind(kind);
+            let sc = 1.0 / 32f64.sqrt();
+            eprintln!(
+                "{kind:?} sdpa: {:.3}",
+                time(&mut || {
+                    let _ = Tensor::scaled_dot_product_attention(
+                        &q,
+                        &k,
+                        &v,
+                        None::<Tensor>,
+                        0.0,
+                        false,
+                        None,
+                        false,
+                    );
+                })
+            );
+            eprintln!(
+                "{kind:?} math batched: {:.3}",
+                time(&mut || {
+                    let s = (&q * sc).matmul(&k.transpose(-2, -1));
+                    let p = s.softmax(-1, kind);
+                    let _ = p.matmul(&v);
+                })
+            );
+            eprintln!(
+                "{kind:?} math batched f32 softmax: {:.3}",
+                time(&mut || {
+                    let s = (&q * sc).matmul(&k.transpose(-2, -1));
+                    let p = s.softmax(-1, Kind::Float).to_kind(kind);
+                    let _ = p.matmul(&v);
+                })
+            );
+            let (q2, k2, v2) = (q.get(0), k.get(0), v.get(0));
+            eprintln!(
+                "{kind:?} math per head: {:.3}",
+                time(&mut || {
+                    for h in 0..6 {
+                        let s = (q2.get(h) * sc).mm(&k2.get(h).tr());
+                        let p = s.softmax(-1, kind);
+                        let _ = p.mm(&v2.get(h));
+                    }
+                })
+            );
+            eprintln!(
+                "{kind:?} math per head, query blocks of 128: {:.3}",
+                time(&mut || {
+                    for h in 0..6 {
+                        let kh = k2.get(h).tr();
+                        let vh = v2.get(h);
+                        let qh = q2.get(h) * sc;
+                        for qb in qh.split(128, 0) {
+                            let p = qb.mm(&kh).softmax(-1, kind);
+                            let _ = p.mm(&vh);
+                        }
+                    }
+                })
+            );
+            let s = (&q * sc).matmul(&k.transpose(-2, -1));
+            eprintln!(
+                "{kind:?}   scores bmm: {:.3}",
+                time(&mut || {
+                    let _ = q.matmul(&k.transpose(-2, -1));
+                })
+            );
+            eprintln!(
+                "{kind:?}   softmax: {:.3}",
+                time(&mut || {
+                    let _ = s.softmax(-1, kind);
+                })
+            );
+            let p = s.softmax(-1, kind);
+            eprintln!(
+                "{kind:?}   pv bmm: {:.3}",
+                time(&mut || {
+                    let _ = p.matmul(&v);
+                })
+            );
+        }
+        for kind in [Kind::Float, Kind::BFloat16] {
+            let x = Tensor::randn([1, t, 192], (Kind::Float, Device::Cpu)).to_kind(kind);
+            let blk = &self.blocks[0];
+            let (w, b) = (blk.fc1.w.to_kind(kind), blk.fc1.b.to_kind(kind));
+            let (w2, b2) = (blk.fc2.w.to_kind(kind), blk.fc2.b.to_kind(kind));
+            eprintln!(
+                "{kind:?} fc1: {:.3}",
+                time(&mut || {
+                    let _ = x.linear(&w, Some(&b));
+                })
+            );
+            let h = x.linear(&w, Some(&b));
+            eprintln!(
+                "{kind:?} gelu: {:.3}",
+                time(&mut || {
+                    let _ = h.gelu("none");
+                })
+            );
+            eprintln!(
+                "{kind:?} fc2: {:.3}",
+                time(&mut || {
+                    let _ = h.linear(&w2, Some(&b2));
+                })
+            );
+            let xf = Tensor::randn([1, t, 192], (Kind::Float, Device::Cpu));
+            eprintln!(
+                "{kind:?} ln+cast: {:.3}",
+                time(&mut || {
+                    let _ = blk.ln1.layer(&xf).unwrap().to_kind(kind);
+                })
+            );
+        }
+    }
+
+    pub(crate) fn profile_attn2(&self) {
+        use std::time::Instant;
+        let n = 40;
+        let t = 538i64;
+        let (hh, hd, d) = (6i64, 32i64, 192i64);
+        let sc = 1.0 / 32f64.sqrt();
+        for kind in [Kind::Float, Kind::BFloat16] {
+            let qkv = Tensor::randn([t, 3 * d], (Kind::Float, Device::Cpu)).to_kind(kind);
+            let q4 = qkv.view([1, t, 3, hh, hd]).permute([2, 0, 3, 1, 4]);
+            let (q, k, v) = (q4.get(0), q4.get(1), q4.get(2));
+            let s_all = Tensor::zeros([hh, t, t], (kind, Device::Cpu));
+            let s_one = Tensor::zeros([t, t], (kind, Device::Cpu));
+            let o = Tensor::zeros([hh, t, hd], (kind, Device::Cpu));
+            let outp = Tensor::zeros([t, d], (kind, Device::Cpu));
+            let sdpa = || { let _ = Tensor::scaled_dot_product_attention(&q, &k, &v, None::<Tensor>, 0.0, false, None, false).transpose(1, 2).reshape([t, d]); };
+            let batched = || {
+                let _ = (q.get(0) * sc).f_bmm_out(&s_all, &k.get(0).transpose(-2, -1)).unwrap();
+                let _ = s_all.f_internal_softmax_out(&s_all, -1, false).unwrap();
+                let _ = s_all.f_bmm_out(&o, &v.get(0)).unwrap();
+                let _ = outp.view([t, hh, hd]).copy_(&o.transpose(0, 1));
+            };
+            let perhead = || {
+                for h in 0..hh {
+                    let (qh, kh, vh) = (q.get(0).get(h), k.get(0).get(h), v.get(0).get(h));
+                    let _ = (qh * sc).f_mm_out(&s_one, &kh.tr()).unwrap();
+                    let _ = s_one.f_internal_softmax_out(&s_one, -1, false).unwrap();
+                    let _ = s_one.f_mm_out(&o.get(h), &vh).unwrap();
+                }
+                let _ = outp.view([t, hh, hd]).copy_(&o.transpose(0, 1));
+            };
+            let perhead_alloc = || {
+                for h in 0..hh {
+                    let (qh, kh, vh) = (q.get(0).get(h), k.get(0).get(h), v.get(0).get(h));
+                    let s = (qh * sc).mm(&kh.tr()).softmax(-1, kind);
+                    let _ = s.mm(&vh);
+                }
+            };
+            let variants: Vec<(&str, &dyn Fn())> = vec![("sdpa", &sdpa), ("batched buffers", &batched), ("per head buffers", &perhead), ("per head alloc", &perhead_alloc)];
+            let mut res = vec![Vec::new(); variants.len()];
+            for _ in 0..3 { for f in &variants { f.1(); } }
+            for _ in 0..n { for (i, f) in variants.iter().enumerate() { let t0 = Instant::now(); f.1(); res[i].push(t0.elapsed().as_secs_f64() * 1e3); } }
+            for (i, f) in variants.iter().enumerate() { let mut v = res[i].clone(); v.sort_by(|a, b| a.partial_cmp(b).unwrap()); eprintln!("{kind:?} {}: med {:.3} min {:.3}", f.0, v[n / 2], v[0]); }
+        }
+    }
+
     pub(crate) fn profile_parts(&self, input: &NetInput) {
         use std::time::Instant;
         let n = 30;
         let time = |f: &mut dyn FnMut()| {
-            for _ in 0..3 { f(); }
-            let mut v: Vec<f64> = (0..n).map(|_| { let t = Instant::now(); f(); t.elapsed().as_secs_f64() * 1e3 }).collect();
+            for _ in 0..3 {
+                f();
+            }
+            let mut v: Vec<f64> = (0..n)
+                .map(|_| {
+                    let t = Instant::now();
+                    f();
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .collect();
             v.sort_by(|a, b| a.partial_cmp(b).unwrap());
             v[n / 2]
         };
         let images = &input.images;
+        eprintln!(
+            "patch tokens: {:.3}",
+            time(&mut || {
+                let _ = self.patch_tokens(images).unwrap();
+            })
+        );
         let (b, side) = (1i64, self.config.image_size as i64);
-        let x0 = images.reshape([b * 2, side, side, 3]).permute([0, 3, 1, 2]).to_kind(Kind::Float);
-        eprintln!("stem input convert: {:.3}", time(&mut || { let _ = (images.reshape([b * 2, side, side, 3]).permute([0, 3, 1, 2]).to_kind(Kind::Float) / 255.0 - 0.5) / 0.25; }));
+        let x0 = images
+            .reshape([b * 2, side, side, 3])
+            .permute([0, 3, 1, 2])
+            .to_kind(Kind::Float);
+        eprintln!(
+            "stem input convert: {:.3}",
+            time(&mut || {
+                let _ = (images
+                    .reshape([b * 2, side, side, 3])
+                    .permute([0, 3, 1, 2])
+                    .to_kind(Kind::Float)
+                    / 255.0
+                    - 0.5)
+                    / 0.25;
+            })
+        );
         let mut x = (x0 / 255.0 - 0.5) / 0.25;
         for (i, conv) in self.stem.iter().enumerate() {
             let xi = x.shallow_clone();
-            eprintln!("conv{i}: {:.3}", time(&mut || { let _ = xi.conv2d(&conv.w, Some(&conv.b), [2, 2], [1, 1], [1, 1], 1); }));
+            eprintln!(
+                "conv{i}: {:.3}",
+                time(&mut || {
+                    let _ = xi.conv2d(&conv.w, Some(&conv.b), [2, 2], [1, 1], [1, 1], 1);
+                })
+            );
             x = xi.conv2d(&conv.w, Some(&conv.b), [2, 2], [1, 1], [1, 1], 1);
             if let Some(nn) = &conv.norm {
                 let xi = x.shallow_clone();
-                eprintln!("  groupnorm{i}: {:.3}", time(&mut || { let _ = xi.group_norm(STEM_GROUPS.min(conv.w.size()[0]), Some(&nn.w), Some(&nn.b), EPS, true); }));
-                let y = xi.group_norm(STEM_GROUPS.min(conv.w.size()[0]), Some(&nn.w), Some(&nn.b), EPS, true);
-                eprintln!("  gelu{i}: {:.3}", time(&mut || { let _ = y.gelu("none"); }));
+                eprintln!(
+                    "  groupnorm{i}: {:.3}",
+                    time(&mut || {
+                        let _ = xi.group_norm(
+                            STEM_GROUPS.min(conv.w.size()[0]),
+                            Some(&nn.w),
+                            Some(&nn.b),
+                            EPS,
+                            true,
+                        );
+                    })
+                );
+                let y = xi.group_norm(
+                    STEM_GROUPS.min(conv.w.size()[0]),
+                    Some(&nn.w),
+                    Some(&nn.b),
+                    EPS,
+                    true,
+                );
+                eprintln!(
+                    "  gelu{i}: {:.3}",
+                    time(&mut || {
+                        let _ = y.gelu("none");
+                    })
+                );
                 x = y.gelu("none");
             }
         }
         let d = self.config.dim as i64;
-        let mut xx = Tensor::randn([1, self.config.seq_len() as i64, d], (Kind::Float, Device::Cpu));
+        let mut xx = Tensor::randn(
+            [1, self.config.seq_len() as i64, d],
+            (Kind::Float, Device::Cpu),
+        );
         let t = xx.size()[1];
         let keep = Tensor::ones([1, 1, 1, t], (Kind::Bool, Device::Cpu));
         let _ = keep.narrow(3, 529, 7).fill_(0);
         let (heads, hd) = (self.config.heads as i64, d / self.config.heads as i64);
         let blk = &self.blocks[0];
-        eprintln!("ln1: {:.3}", time(&mut || { let _ = blk.ln1.layer(&xx).unwrap(); }));
+        eprintln!(
+            "ln1: {:.3}",
+            time(&mut || {
+                let _ = blk.ln1.layer(&xx).unwrap();
+            })
+        );
         let y = blk.ln1.layer(&xx).unwrap();
-        eprintln!("qkv linear: {:.3}", time(&mut || { let _ = blk.qkv.forward(&y).unwrap(); }));
-        let qkv = blk.qkv.forward(&y).unwrap().view([1, t, 3, heads, hd]).permute([2, 0, 3, 1, 4]);
+        eprintln!(
+            "qkv linear: {:.3}",
+            time(&mut || {
+                let _ = blk.qkv.forward(&y).unwrap();
+            })
+        );
+        let qkv = blk
+            .qkv
+            .forward(&y)
+            .unwrap()
+            .view([1, t, 3, heads, hd])
+            .permute([2, 0, 3, 1, 4]);
         let (q, k, v) = (qkv.get(0), qkv.get(1), qkv.get(2));
-        eprintln!("sdpa mask (strided q,k,v): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&q, &k, &v, Some(&keep), 0.0, false, None, false); }));
-        eprintln!("sdpa nomask (strided): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&q, &k, &v, None::<Tensor>, 0.0, false, None, false); }));
+        eprintln!(
+            "sdpa mask (strided q,k,v): {:.3}",
+            time(&mut || {
+                let _ = Tensor::scaled_dot_product_attention(
+                    &q,
+                    &k,
+                    &v,
+                    Some(&keep),
+                    0.0,
+                    false,
+                    None,
+                    false,
+                );
+            })
+        );
+        eprintln!(
+            "sdpa nomask (strided): {:.3}",
+            time(&mut || {
+                let _ = Tensor::scaled_dot_product_attention(
+                    &q,
+                    &k,
+                    &v,
+                    None::<Tensor>,
+                    0.0,
+                    false,
+                    None,
+                    false,
+                );
+            })
+        );
         let (qc, kc, vc) = (q.contiguous(), k.contiguous(), v.contiguous());
-        eprintln!("sdpa mask (contig): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&qc, &kc, &vc, Some(&keep), 0.0, false, None, false); }));
-        eprintln!("sdpa nomask (contig): {:.3}", time(&mut || { let _ = Tensor::scaled_dot_product_attention(&qc, &kc, &vc, None::<Tensor>, 0.0, false, None, false); }));
-        let att = Tensor::scaled_dot_product_attention(&q, &k, &v, Some(&keep), 0.0, false, None, false);
-        eprintln!("att transpose reshape: {:.3}", time(&mut || { let _ = att.transpose(1, 2).reshape([1, t, d]); }));
+        eprintln!(
+            "sdpa mask (contig): {:.3}",
+            time(&mut || {
+                let _ = Tensor::scaled_dot_product_attention(
+                    &qc,
+                    &kc,
+                    &vc,
+                    Some(&keep),
+                    0.0,
+                    false,
+                    None,
+                    false,
+                );
+            })
+        );
+        eprintln!(
+            "sdpa nomask (contig): {:.3}",
+            time(&mut || {
+                let _ = Tensor::scaled_dot_product_attention(
+                    &qc,
+                    &kc,
+                    &vc,
+                    None::<Tensor>,
+                    0.0,
+                    false,
+                    None,
+                    false,
+                );
+            })
+        );
+        let att =
+            Tensor::scaled_dot_product_attention(&q, &k, &v, Some(&keep), 0.0, false, None, false);
+        eprintln!(
+            "att transpose reshape: {:.3}",
+            time(&mut || {
+                let _ = att.transpose(1, 2).reshape([1, t, d]);
+            })
+        );
         let a2 = att.transpose(1, 2).reshape([1, t, d]);
-        eprintln!("proj: {:.3}", time(&mut || { let _ = blk.proj.forward(&a2).unwrap(); }));
-        eprintln!("residual add: {:.3}", time(&mut || { let _ = &xx + &a2; }));
-        eprintln!("ln2: {:.3}", time(&mut || { let _ = blk.ln2.layer(&xx).unwrap(); }));
-        eprintln!("fc1: {:.3}", time(&mut || { let _ = blk.fc1.forward(&y).unwrap(); }));
+        eprintln!(
+            "proj: {:.3}",
+            time(&mut || {
+                let _ = blk.proj.forward(&a2).unwrap();
+            })
+        );
+        eprintln!(
+            "residual add: {:.3}",
+            time(&mut || {
+                let _ = &xx + &a2;
+            })
+        );
+        eprintln!(
+            "ln2: {:.3}",
+            time(&mut || {
+                let _ = blk.ln2.layer(&xx).unwrap();
+            })
+        );
+        eprintln!(
+            "fc1: {:.3}",
+            time(&mut || {
+                let _ = blk.fc1.forward(&y).unwrap();
+            })
+        );
         let h = blk.fc1.forward(&y).unwrap();
-        eprintln!("gelu: {:.3}", time(&mut || { let _ = h.gelu("none"); }));
-        eprintln!("gelu tanh: {:.3}", time(&mut || { let _ = h.gelu("tanh"); }));
+        eprintln!(
+            "gelu: {:.3}",
+            time(&mut || {
+                let _ = h.gelu("none");
+            })
+        );
+        eprintln!(
+            "gelu tanh: {:.3}",
+            time(&mut || {
+                let _ = h.gelu("tanh");
+            })
+        );
         let h = h.gelu("none");
-        eprintln!("fc2: {:.3}", time(&mut || { let _ = blk.fc2.forward(&h).unwrap(); }));
-        eprintln!("fc2 (2d view): {:.3}", time(&mut || { let _ = h.view([t, -1]).linear(&blk.fc2.w, Some(&blk.fc2.b)); }));
-        eprintln!("fc2 addmm: {:.3}", time(&mut || { let _ = blk.fc2.b.addmm(&h.view([t, -1]), &blk.fc2.w.tr()); }));
+        eprintln!(
+            "fc2: {:.3}",
+            time(&mut || {
+                let _ = blk.fc2.forward(&h).unwrap();
+            })
+        );
+        eprintln!(
+            "fc2 (2d view): {:.3}",
+            time(&mut || {
+                let _ = h.view([t, -1]).linear(&blk.fc2.w, Some(&blk.fc2.b));
+            })
+        );
+        eprintln!(
+            "fc2 addmm: {:.3}",
+            time(&mut || {
+                let _ = blk.fc2.b.addmm(&h.view([t, -1]), &blk.fc2.w.tr());
+            })
+        );
         xx = xx + 1.0;
         let _ = xx;
     }
