@@ -16,6 +16,8 @@
 //! Running it:
 //! - [`env`](mod@env): [`Env`] — reset from an init state, [`Env::step`] with 7-D actions → [`StepResult`];
 //!   [`Env::with_perturbation`] applies one of LIBERO-plus's perturbations to the live scene.
+//! - [`liberoplus`]: LIBERO-plus's own 10,030 variants from its files ([`liberoplus::Variant`]): names parsed
+//!   into category, level and parameters, their BDDL and init-state files (torch pickles read in Rust).
 //! - [`perturb`]: the seven perturbation categories as data ([`perturb::Perturbation`]) and the benchmark
 //!   manifest ([`perturb::Manifest`]).
 //! - [`controller`]: robosuite's OSC_POSE and the Panda gripper.
@@ -32,6 +34,7 @@ pub mod controller;
 pub mod env;
 pub mod error;
 pub mod init_states;
+pub mod liberoplus;
 pub mod paths;
 pub mod perturb;
 pub mod placement;

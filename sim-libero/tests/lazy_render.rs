@@ -20,7 +20,11 @@ fn action(t: usize) -> [f64; 7] {
         0.0,
         0.0,
         0.1 * s.cos(),
-        if (t / 40) % 2 == 0 { -1.0 } else { 1.0 },
+        if (t / 40).is_multiple_of(2) {
+            -1.0
+        } else {
+            1.0
+        },
     ]
 }
 
@@ -44,9 +48,9 @@ fn episode(p: &Perturbation, every: usize) -> (Vec<Images>, Vec<u64>, u64) {
     e.reset(2, 7).unwrap();
     let mut at_queries = Vec::new();
     for t in 0..STEPS {
-        if t % every == 0 {
+        if t.is_multiple_of(every) {
             let img = e.render_images().unwrap().unwrap().clone();
-            if t % CHUNK == 0 {
+            if t.is_multiple_of(CHUNK) {
                 at_queries.push(img);
             }
         } else {

@@ -393,6 +393,19 @@ pub fn errors_by_cause(records: &[EpisodeRecord]) -> String {
 pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     check_counts(args)?;
     let manifest = Manifest::read_json(&args.manifest)?;
+    if let Some(e) = manifest.episodes.iter().find(|e| e.liberoplus.is_some()) {
+        // Run as listed they would be nominal episodes; refuse until eval runs the variants' own files.
+        return Err(EvalError::Config {
+            field: "--manifest".into(),
+            reason: format!(
+                "{}: episode {} is LIBERO-plus variant {}; eval does not run LIBERO-plus's own variants yet \
+                 (issue 18)",
+                args.manifest.display(),
+                e.id,
+                e.liberoplus.as_ref().map_or("", |l| l.variant.as_str())
+            ),
+        });
+    }
     // A task the installed data lacks is an error naming the manifest now, not an errored record per episode.
     manifest.check_tasks(&DataPaths::from_env(), &args.manifest)?;
     let manifest_sha256 = checksum::sha256_file(&args.manifest)?;

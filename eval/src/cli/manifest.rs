@@ -1,11 +1,13 @@
-//! `probeact manifest`: writes a deterministic benchmark manifest (JSON) for `eval`.
+//! `probeact manifest`: writes a deterministic benchmark manifest (JSON) for `eval`: rule-drawn perturbations
+//! (`--scale`), or with `--liberoplus` LIBERO-plus's own variants, one episode per variant
+//! (`probeact_sim_libero::liberoplus`; `eval` does not run those yet).
 
 use std::path::PathBuf;
 
 use clap::Args;
 use probeact_sim_libero::perturb::manifest::ManifestInputs;
 use probeact_sim_libero::perturb::{Category, Manifest, ManifestConfig};
-use probeact_sim_libero::{DataPaths, Suite};
+use probeact_sim_libero::{liberoplus, DataPaths, Suite};
 
 use crate::error::EvalError;
 
@@ -47,6 +49,17 @@ pub struct ManifestArgs {
     /// Overwrite an existing `--out`.
     #[arg(long)]
     pub force: bool,
+    /// List LIBERO-plus's own variants (`./setup.sh liberoplus`), one episode per variant, instead of drawing
+    /// perturbations; `--suites` (default: the four evaluation suites), `--categories`, `--split`,
+    /// `--base-seed` and the step limit apply; `--scale`, `--per-category` and `--nominal` do not.
+    #[arg(long, conflicts_with_all = ["per_category", "nominal"])]
+    pub liberoplus: bool,
+    /// With `--liberoplus`: keep N variants, stratified by (category, level).
+    #[arg(long, requires = "liberoplus")]
+    pub sample: Option<usize>,
+    /// With `--sample`: the seed of the choice.
+    #[arg(long, requires = "sample", default_value_t = 0)]
+    pub seed: u64,
 }
 
 /// The names `--categories` takes, in LIBERO-plus's table order, then `none`.
@@ -59,6 +72,57 @@ fn category_names() -> Vec<String> {
             _ => format!("{c:?}"),
         })
         .collect()
+}
+
+/// `--categories` as categories.
+fn parse_categories(names: &[String]) -> Result<Vec<Category>, EvalError> {
+    names
+        .iter()
+        .map(|n| {
+            serde_json::from_value(serde_json::Value::String(n.trim().to_string())).map_err(|_| {
+                EvalError::Config {
+                    field: "--categories".into(),
+                    reason: format!(
+                        "unknown category {n:?} (expected {})",
+                        category_names().join(", ")
+                    ),
+                }
+            })
+        })
+        .collect()
+}
+
+/// `--liberoplus`: LIBERO-plus's variants of the suites and categories, sampled if asked.
+fn liberoplus_manifest(args: &ManifestArgs) -> Result<Manifest, EvalError> {
+    let suites: Vec<Suite> = if args.suites.is_empty() {
+        Suite::EVAL.to_vec()
+    } else {
+        args.suites
+            .iter()
+            .map(|s| Suite::from_name(s.trim()))
+            .collect::<Result<_, _>>()?
+    };
+    let categories = parse_categories(&args.categories)?;
+    let sample = args
+        .sample
+        .map(|n| liberoplus::Sample { n, seed: args.seed });
+    let base_seed = args
+        .base_seed
+        .unwrap_or_else(|| ManifestConfig::default().base_seed);
+    let mut m = liberoplus::build_manifest(
+        &DataPaths::from_env(),
+        &suites,
+        &categories,
+        sample,
+        base_seed,
+    )?;
+    m.config.split.clone_from(&args.split);
+    if args.suite_limit {
+        m.config.max_steps = None;
+    } else if let Some(n) = args.max_steps {
+        m.config.max_steps = Some(n);
+    }
+    Ok(m)
 }
 
 /// Builds the manifest's config from the options.
@@ -88,21 +152,7 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
         }
     }
     if !args.categories.is_empty() {
-        let keep: Vec<Category> = args
-            .categories
-            .iter()
-            .map(|n| {
-                serde_json::from_value(serde_json::Value::String(n.trim().to_string())).map_err(
-                    |_| EvalError::Config {
-                        field: "--categories".into(),
-                        reason: format!(
-                            "unknown category {n:?} (expected {})",
-                            category_names().join(", ")
-                        ),
-                    },
-                )
-            })
-            .collect::<Result<_, _>>()?;
+        let keep = parse_categories(&args.categories)?;
         c.episodes_per_task.retain(|k, _| keep.contains(k));
         for k in keep {
             c.episodes_per_task
@@ -136,10 +186,15 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
 /// manifest of a run in progress would orphan its records.
 pub fn run(args: &ManifestArgs) -> Result<Manifest, EvalError> {
     refuse_existing(args)?;
-    let c = config(args)?;
-    let paths = DataPaths::from_env();
-    let inputs = ManifestInputs::from_data(&paths, &c.suites)?;
-    let m = Manifest::build(&c, &inputs)?;
+    let m = if args.liberoplus {
+        liberoplus_manifest(args)?
+    } else {
+        let c = config(args)?;
+        let paths = DataPaths::from_env();
+        let inputs = ManifestInputs::from_data(&paths, &c.suites)?;
+        Manifest::build(&c, &inputs)?
+    };
+    let c = &m.config;
     m.write_json(&args.out)?;
     println!(
         "{}: {} episodes ({} suites, split {:?}) -> {}",
@@ -184,6 +239,9 @@ mod tests {
             base_seed: None,
             out,
             force: false,
+            liberoplus: false,
+            sample: None,
+            seed: 0,
         }
     }
 

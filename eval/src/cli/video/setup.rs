@@ -42,6 +42,15 @@ pub(super) fn target(args: &VideoArgs) -> Result<Target, EvalError> {
                     ),
                 )
             })?;
+        if let Some(lp) = &ep.liberoplus {
+            return Err(cfg(
+                "--episode",
+                format!(
+                    "episode {id} is LIBERO-plus variant {}; LIBERO-plus's own variants do not run yet (issue 18)",
+                    lp.variant
+                ),
+            ));
+        }
         return Ok(Target {
             suite: ep.suite,
             task: ep.task.clone(),

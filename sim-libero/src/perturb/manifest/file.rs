@@ -36,7 +36,8 @@ impl Manifest {
     /// range, whose level is outside what its category draws (1…5 for camera, robot init, light and region
     /// shift; 1…10 severity for sensor noise; 1 for nominal, language, background and distractor) or
     /// disagrees with the perturbation's own level or severity, whose init state is outside the config's
-    /// `init_states`, or whose seed is excluded or repeated. A missing file is a [`SimError::Json`] saying so
+    /// `init_states`, or whose seed is excluded or repeated. A LIBERO-plus episode (`liberoplus` set) must have
+    /// perturbation `none`, and its variant's name must parse to the episode's task, category and level. A missing file is a [`SimError::Json`] saying so
     /// and how to make one.
     pub fn read_json(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|source| {
@@ -105,7 +106,17 @@ impl Manifest {
                     format!("{} repeated (entry {j} has it too)", e.id),
                 ));
             }
-            if e.perturbation.category() != e.category {
+            if let Some(lp) = &e.liberoplus {
+                // A LIBERO-plus variant: its name fixes task, category and level; nothing is drawn.
+                if e.perturbation != Perturbation::None {
+                    return Err(bad(
+                        "perturbation",
+                        "a LIBERO-plus variant's perturbation must be none".into(),
+                    ));
+                }
+                lp.check(&e.task, e.category, e.level)
+                    .map_err(|(field, message)| bad(field, message))?;
+            } else if e.perturbation.category() != e.category {
                 return Err(bad(
                     "category",
                     format!(
@@ -122,24 +133,27 @@ impl Manifest {
                 }
                 Err(other) => return Err(bad("perturbation", other.to_string())),
             }
-            let (range, own) = levels(&e.perturbation);
-            if !range.contains(&e.level) {
-                return Err(bad(
-                    "level",
-                    format!(
-                        "{} is not in {}..={} (what {:?} draws)",
-                        e.level,
-                        range.start(),
-                        range.end(),
-                        e.category
-                    ),
-                ));
-            }
-            if let Some((what, own)) = own.filter(|(_, l)| *l != e.level) {
-                return Err(bad(
-                    "level",
-                    format!("{} but the perturbation's {what} is {own}", e.level),
-                ));
+            // A LIBERO-plus episode's level was checked against its variant above.
+            if e.liberoplus.is_none() {
+                let (range, own) = levels(&e.perturbation);
+                if !range.contains(&e.level) {
+                    return Err(bad(
+                        "level",
+                        format!(
+                            "{} is not in {}..={} (what {:?} draws)",
+                            e.level,
+                            range.start(),
+                            range.end(),
+                            e.category
+                        ),
+                    ));
+                }
+                if let Some((what, own)) = own.filter(|(_, l)| *l != e.level) {
+                    return Err(bad(
+                        "level",
+                        format!("{} but the perturbation's {what} is {own}", e.level),
+                    ));
+                }
             }
             if e.init_state < lo || e.init_state >= hi {
                 return Err(bad(

@@ -167,8 +167,12 @@ pub struct Episode {
     pub level: u8,
     /// The episode's seed (fixture placement and every random draw of the perturbation).
     pub seed: u64,
-    /// The concrete perturbation.
+    /// The concrete perturbation (`none` for a LIBERO-plus variant, whose own files define it).
     pub perturbation: Perturbation,
+    /// The LIBERO-plus variant this episode runs (`crate::liberoplus`); absent in manifests of rule-drawn
+    /// perturbations and in files written before it existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub liberoplus: Option<crate::liberoplus::LiberoPlusEpisode>,
 }
 
 /// A benchmark manifest.
@@ -250,6 +254,7 @@ impl Manifest {
                         level,
                         seed,
                         perturbation,
+                        liberoplus: None,
                     });
                 }
             }

@@ -1,0 +1,193 @@
+//! A benchmark manifest of LIBERO-plus's own variants: one [`Episode`] per variant, `task` its base LIBERO
+//! task, `perturbation` `none` (the variant's own files define it), `liberoplus` naming the variant and whether
+//! it runs exactly ([`LiberoPlusEpisode`]), `init_state` 0. `--sample N` keeps N variants stratified by
+//! (category, level): each stratum gets its share of N by largest remainder, and within it the variants with
+//! the smallest SplitMix64 keys of (seed, name) — deterministic in the seed, independent of the others.
+
+use super::{parse_name, variants_of, Variant};
+use crate::error::{Result, SimError};
+use crate::paths::DataPaths;
+use crate::perturb::rng::splitmix64;
+use crate::perturb::{Category, Episode, Manifest, ManifestConfig, Perturbation};
+use crate::suite::Suite;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+/// The LIBERO-plus side of a manifest episode.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiberoPlusEpisode {
+    /// The variant's name in LIBERO-plus's task map.
+    pub variant: String,
+    /// Whether every asset it needs is installed; `false` runs need a substitute and are reported apart.
+    pub exact: bool,
+    /// What is missing when not exact.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing: Vec<String>,
+}
+
+impl LiberoPlusEpisode {
+    /// Checks the variant's name against the episode's task, category and level (`Err`: field, message).
+    pub fn check(
+        &self,
+        task: &str,
+        category: Category,
+        level: u8,
+    ) -> std::result::Result<(), (&'static str, String)> {
+        let parsed = parse_name(&self.variant).map_err(|m| ("liberoplus.variant", m))?;
+        if parsed.base != task {
+            return Err((
+                "task",
+                format!(
+                    "{task} but variant {} perturbs {}",
+                    self.variant, parsed.base
+                ),
+            ));
+        }
+        if parsed.params.category() != category {
+            return Err((
+                "category",
+                format!(
+                    "{category:?} but variant {} is {:?}",
+                    self.variant,
+                    parsed.params.category()
+                ),
+            ));
+        }
+        if parsed.params.level() != level {
+            return Err((
+                "level",
+                format!(
+                    "{level} but variant {} is level {}",
+                    self.variant,
+                    parsed.params.level()
+                ),
+            ));
+        }
+        if self.exact != self.missing.is_empty() {
+            return Err((
+                "liberoplus.exact",
+                format!("exact {} with missing {:?}", self.exact, self.missing),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// `--sample N --seed S`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sample {
+    /// How many variants to keep.
+    pub n: usize,
+    /// The seed of the choice.
+    pub seed: u64,
+}
+
+fn name_key(seed: u64, name: &str) -> u64 {
+    // FNV-1a of the name, mixed with the seed.
+    let h = name.bytes().fold(0xcbf2_9ce4_8422_2325_u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    splitmix64(h ^ splitmix64(seed))
+}
+
+/// The stratified sample of `variants` (their order kept).
+pub fn stratified(variants: Vec<Variant>, sample: Sample) -> Vec<Variant> {
+    let total = variants.len();
+    if sample.n >= total {
+        return variants;
+    }
+    let mut strata: BTreeMap<(Category, u8), Vec<usize>> = BTreeMap::new();
+    for (i, v) in variants.iter().enumerate() {
+        strata.entry((v.category, v.level)).or_default().push(i);
+    }
+    let mut alloc: Vec<(usize, usize, (Category, u8))> = strata
+        .iter()
+        .map(|(k, idx)| {
+            let exact = sample.n * idx.len();
+            (exact / total, exact % total, *k)
+        })
+        .collect();
+    let mut left = sample.n - alloc.iter().map(|a| a.0).sum::<usize>();
+    let mut order: Vec<usize> = (0..alloc.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(alloc[i].1));
+    for i in order {
+        if left == 0 {
+            break;
+        }
+        alloc[i].0 += 1;
+        left -= 1;
+    }
+    let mut keep = vec![false; total];
+    for (n, _, k) in alloc {
+        let mut idx = strata[&k].clone();
+        idx.sort_by_key(|&i| name_key(sample.seed, &variants[i].name));
+        for &i in idx.iter().take(n) {
+            keep[i] = true;
+        }
+    }
+    variants
+        .into_iter()
+        .zip(keep)
+        .filter_map(|(v, k)| k.then_some(v))
+        .collect()
+}
+
+/// The manifest of LIBERO-plus's variants of `suites` in `categories` (empty: all seven), optionally sampled.
+pub fn build_manifest(
+    paths: &DataPaths,
+    suites: &[Suite],
+    categories: &[Category],
+    sample: Option<Sample>,
+    base_seed: u64,
+) -> Result<Manifest> {
+    let map = super::read_task_map(&DataPaths::require(super::task_map_path(paths))?)?;
+    let scenes = super::problem_scenes(paths)?;
+    let mut all = Vec::new();
+    for &suite in suites {
+        all.extend(
+            variants_of(paths, suite, &map, &scenes)?
+                .into_iter()
+                .filter(|v| categories.is_empty() || categories.contains(&v.category)),
+        );
+    }
+    if all.is_empty() {
+        return Err(SimError::Config {
+            field: "manifest.liberoplus",
+            message: "no LIBERO-plus variants in these suites and categories".into(),
+        });
+    }
+    let chosen = match sample {
+        Some(s) => stratified(all, s),
+        None => all,
+    };
+    let config = ManifestConfig {
+        name: "liberoplus".into(),
+        split: "eval".into(),
+        suites: suites.to_vec(),
+        episodes_per_task: BTreeMap::new(),
+        base_seed,
+        ..ManifestConfig::default()
+    };
+    let episodes = chosen
+        .into_iter()
+        .enumerate()
+        .map(|(id, v)| Episode {
+            id,
+            suite: v.suite,
+            task: v.parsed.base.clone(),
+            init_state: 0,
+            category: v.category,
+            level: v.level,
+            // splitmix64 is a bijection, so distinct ids give distinct seeds.
+            seed: splitmix64(base_seed.wrapping_add(id as u64)),
+            perturbation: Perturbation::None,
+            liberoplus: Some(LiberoPlusEpisode {
+                exact: v.exact(),
+                missing: v.missing,
+                variant: v.name,
+            }),
+        })
+        .collect();
+    Ok(Manifest { config, episodes })
+}
