@@ -2,7 +2,7 @@
 # Renderer parity on the GPU machine (issue 17). Pack .bcdev/ first: tools/bc_gpu/bundle.sh (binary, libmujoco),
 # plus render_golden (xz) and the libero_spatial golden (sim-libero/tests/golden/render_libero_spatial_0_0.*) in
 # .bcdev/golden; copy this script to .bcdev/parity.sh.
-#: the goldens' images on NVIDIA EGL against robosuite's
+# What it does: the goldens' images on NVIDIA EGL against robosuite's
 # (Mesa) renders, and bc-eval of the shipped weights on NVIDIA for the same 100 nominal episodes run on
 # llvmpipe on the CPU machine. Run from the repo root with carry [".bcdev", ".gl"].
 set -u

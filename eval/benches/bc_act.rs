@@ -1,12 +1,13 @@
 //! `BcPolicy::act` on the CPU at the default architecture (two 128² images → 2 × 16 × 16 patch tokens, d = 192,
-//! 6 layers, chunk of 8), with and without copying out the hidden states of all 7 layers, on one libtorch
-//! thread (the machine is shared; a worker of `bc-eval` runs one thread).
+//! 6 layers, chunk of 8, a 17-word instruction), on one libtorch thread (the machine is shared; a worker of
+//! `bc-eval` runs one thread): with the hidden states of all 7 layers, of layer 5 only (what ProbeAct reads with
+//! the shipped probe), and none (`bc-eval`), in f32 (the default) and bf16 (`BcPolicy::set_precision`).
 //!
 //! `cargo bench -p probeact-eval --bench bc_act -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use probeact_eval::libero::observation;
-use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Tokenizer};
+use probeact_eval::policy::bc::{BcConfig, BcNet, BcPolicy, Normalizer, Precision, Tokenizer};
 use probeact_eval::policy::Policy;
 use probeact_sim_libero::{Images, RgbImage};
 use std::collections::BTreeMap;
@@ -55,15 +56,28 @@ fn act(c: &mut Criterion) {
     let obs = observation(&state, Some(&images), instruction);
     let mut g = c.benchmark_group("bc_act_cpu_1_thread");
     g.sample_size(20);
-    g.bench_function("act + hidden states of 7 layers", |b| {
-        b.iter(|| black_box(policy.act(&obs).map(|o| o.actions.len())))
-    });
-    if let Err(e) = policy.set_hidden_layers(Vec::new()) {
-        panic!("{e}");
+    for precision in [Precision::F32, Precision::Bf16] {
+        if let Err(e) = policy.set_precision(precision) {
+            panic!("{e}");
+        }
+        // The f32 names are the ones the benchmark had before bf16 and layer 5 existed.
+        let tag = match precision {
+            Precision::F32 => "",
+            Precision::Bf16 => ", bf16",
+        };
+        for (name, layers) in [
+            ("act + hidden states of 7 layers", (0..=6).collect()),
+            ("act + hidden state of layer 5", vec![5]),
+            ("act, no hidden states", Vec::new()),
+        ] {
+            if let Err(e) = policy.set_hidden_layers(layers) {
+                panic!("{e}");
+            }
+            g.bench_function(format!("{name}{tag}"), |b| {
+                b.iter(|| black_box(policy.act(&obs).map(|o| o.actions.len())))
+            });
+        }
     }
-    g.bench_function("act, no hidden states", |b| {
-        b.iter(|| black_box(policy.act(&obs).map(|o| o.actions.len())))
-    });
     g.finish();
 }
 

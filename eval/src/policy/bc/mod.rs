@@ -16,7 +16,8 @@
 //! |---|---|
 //! | [`config`] | [`BcConfig`] (architecture), [`BcTrainConfig`] (training run) |
 //! | [`tokenizer`] | words → ids, vocabulary + hash buckets |
-//! | [`net`] | the network ([`BcNet`]) |
+//! | [`net`] | the network ([`BcNet`]); its batched `forward` trains |
+//! | [`query`] | the one-frame query [`Policy::act`] runs, f32 or bf16 ([`Precision`]) |
 //! | [`norm`] | action / proprio standardisation |
 //! | [`file`] | the weight file (safetensors + JSON header), f32 or f16 |
 //! | [`dataset`] | the demonstration dataset: streaming writer, reader |
@@ -47,8 +48,9 @@
 //!
 //! ## Measured figures (Intel Xeon, 2 shared cores, heavily loaded by other jobs; 2026-12-13)
 //!
-//! - `act` at the default architecture (2.95 M parameters), one libtorch thread: 57 ms (criterion,
-//!   `benches/bc_act.rs`); copying the hidden states of all 7 layers out costs nothing measurable.
+//! - `act` at the default architecture (2.95 M parameters), one libtorch thread: its FLOP count
+//!   ([`BcConfig::flops_per_query`]), this CPU's floor and the times before and after [`query`] are in
+//!   BENCHMARKS.md, "BcPolicy query cost (issue 17)" (`benches/bc_act.rs`, `benches/bc_floor.rs`).
 //! - Collecting a demonstration here (Mesa llvmpipe EGL, two 128² cameras): 0.42 s per expert step wall
 //!   (0.26 s CPU) with robosuite's 4× MSAA, 0.29 s (0.17 s CPU) with `--fast-render`; an episode is ~110
 //!   steps, so ~45 s per demonstration: 500 demonstrations take ~6 h of one core. Rendering dominates.
@@ -79,19 +81,19 @@ pub mod file;
 mod layers;
 pub mod net;
 pub mod norm;
+pub mod query;
 pub mod tokenizer;
 pub mod train;
 
 #[cfg(test)]
 mod parity;
 #[cfg(test)]
-mod profile_tmp;
-#[cfg(test)]
 mod tests;
 
 pub use config::{BcConfig, BcTrainConfig, QueryFlops, TrainDevice};
 pub use net::BcNet;
 pub use norm::Normalizer;
+pub use query::Precision;
 pub use tokenizer::Tokenizer;
 pub use train::train_bc;
 
@@ -101,7 +103,8 @@ use crate::policy::{cameras, Action, Observation, Policy, PolicyOutput};
 use config::{CAMERAS, PROPRIO_DIM};
 use net::NetInput;
 use probeact_probe::{HiddenState, ImageTokens, TokenLayout};
-use tch::{Device, Kind, Tensor};
+use query::{QueryInput, QueryWeights};
+use tch::{Device, Tensor};
 
 /// `tch` results into [`EvalError::Torch`] with what was being done.
 pub(crate) trait TorchContext<T> {
@@ -125,6 +128,9 @@ pub struct BcPolicy {
     tokenizer: Tokenizer,
     norm: Normalizer,
     hidden_layers: Vec<u32>,
+    precision: Precision,
+    /// The weights [`Policy::act`] computes with, in `precision`; remade after a move between devices.
+    weights: Option<QueryWeights>,
 }
 
 impl BcPolicy {
@@ -153,11 +159,14 @@ impl BcPolicy {
             });
         }
         let hidden_layers = (0..=net.config().layers as u32).collect();
+        let weights = Some(QueryWeights::new(&net, Precision::F32)?);
         Ok(Self {
             net,
             tokenizer,
             norm,
             hidden_layers,
+            precision: Precision::F32,
+            weights,
         })
     }
 
@@ -198,6 +207,20 @@ impl BcPolicy {
     /// Moves the weights to `device` (inference runs where the weights are).
     pub fn to_device(&mut self, device: Device) {
         self.net.var_store_mut().set_device(device);
+        self.weights = None;
+    }
+
+    /// The arithmetic [`Policy::act`] uses (default [`Precision::F32`]).
+    pub fn precision(&self) -> Precision {
+        self.precision
+    }
+
+    /// Chooses the arithmetic of [`Policy::act`]. [`Precision::Bf16`] converts the weights once, here: call it
+    /// again after changing the network's weights. Bf16 changes the actions (not the default).
+    pub fn set_precision(&mut self, precision: Precision) -> Result<(), EvalError> {
+        self.weights = Some(QueryWeights::new(&self.net, precision)?);
+        self.precision = precision;
+        Ok(())
     }
 
     /// The network inputs for one observation.
@@ -279,53 +302,72 @@ impl Policy for BcPolicy {
 }
 
 impl BcPolicy {
-    /// One forward pass: the chunk and the chosen layers' hidden states.
+    /// The query's inputs for one observation: the two images, the instruction's word ids (no padding) and the
+    /// normalised proprio.
+    fn query_input(&self, obs: &Observation<'_>) -> Result<QueryInput, EvalError> {
+        let NetInput {
+            images,
+            words,
+            proprio,
+        } = self.input(obs, obs.instruction)?;
+        let ctx = "policy input";
+        let n = self.tokenizer.encode(obs.instruction).len() as i64;
+        Ok(QueryInput {
+            images: images.f_get(0).ctx(ctx)?,
+            words: words.f_get(0).and_then(|w| w.f_narrow(0, 0, n)).ctx(ctx)?,
+            proprio: proprio.f_get(0).ctx(ctx)?,
+        })
+    }
+
+    /// One query ([`query`]): the chunk and the chosen layers' hidden states.
     fn forward(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, EvalError> {
-        let instruction = obs.instruction;
-        let input = self.input(obs, instruction)?;
-        let _guard = tch::no_grad_guard();
-        let out = self.net.forward(&input, !self.hidden_layers.is_empty())?;
-        let ctx = "policy output";
-        let flat = Vec::<f32>::try_from(
-            out.actions
-                .f_to_device(Device::Cpu)
-                .and_then(|t| t.f_to_kind(Kind::Float))
-                .and_then(|t| t.f_flatten(0, -1))
-                .ctx(ctx)?,
-        )
-        .ctx(ctx)?;
+        let input = self.query_input(obs)?;
+        if self.weights.is_none() {
+            self.weights = Some(QueryWeights::new(&self.net, self.precision)?);
+        }
+        let Some(weights) = &self.weights else {
+            unreachable!("weights were just made")
+        };
+        let mut keep = vec![false; self.config().layers + 1];
+        for &l in &self.hidden_layers {
+            keep[l as usize] = true;
+        }
+        let out = {
+            let _guard = tch::no_grad_guard();
+            query::query(&self.net, weights, &input, &keep)?
+        };
         check_finite(
             "policy actions",
-            &flat.iter().map(|v| f64::from(*v)).collect::<Vec<_>>(),
+            &out.actions
+                .iter()
+                .map(|v| f64::from(*v))
+                .collect::<Vec<_>>(),
         )?;
-        let actions: Vec<Action> = flat
+        let actions: Vec<Action> = out
+            .actions
             .chunks_exact(config::ACTION_DIM)
             .map(|z| self.norm.action_from_net(z))
             .collect();
         let mut hidden = Vec::with_capacity(self.hidden_layers.len());
         if !self.hidden_layers.is_empty() {
-            let words = self.tokenizer.encode(instruction).len();
-            let (layout, index) = self.layout(words);
-            let idx = Tensor::from_slice(&index)
-                .f_to_device(self.net.device())
-                .ctx(ctx)?;
-            for &l in &self.hidden_layers {
-                let h = out
-                    .hidden
-                    .get(l as usize)
-                    .ok_or_else(|| EvalError::Config {
-                        field: "hidden_layers".into(),
-                        reason: format!("layer {l} not computed"),
-                    })?;
-                let data = Vec::<f32>::try_from(
-                    h.get(0)
-                        .f_index_select(0, &idx)
-                        .and_then(|t| t.f_to_device(Device::Cpu))
-                        .and_then(|t| t.f_to_kind(Kind::Float))
-                        .and_then(|t| t.f_flatten(0, -1))
-                        .ctx(ctx)?,
-                )
-                .ctx(ctx)?;
+            let (layout, index) = self.layout(input.words.size()[0] as usize);
+            let mut states = out.hidden;
+            for (i, &l) in self.hidden_layers.iter().enumerate() {
+                let pos =
+                    states
+                        .iter()
+                        .position(|(k, _)| *k == l)
+                        .ok_or_else(|| EvalError::Config {
+                            field: "hidden_layers".into(),
+                            reason: format!("layer {l} not computed"),
+                        })?;
+                // The last request for a layer takes its values; earlier duplicates copy them.
+                let again = self.hidden_layers[i + 1..].contains(&l);
+                let data = if again {
+                    states[pos].1.clone()
+                } else {
+                    states.swap_remove(pos).1
+                };
                 hidden.push(
                     HiddenState::new(index.len(), self.config().dim, data, layout.clone())?
                         .with_layer(l),

@@ -104,11 +104,12 @@ fn record(p: &mut BcPolicy) -> Fixture {
     let (s, imgs) = (fixture_state(), fixture_images());
     let obs = observation(&s, Some(&imgs), INSTRUCTION);
     let out = p.act(&obs).unwrap();
-    let input = p.input(&obs, INSTRUCTION).unwrap();
+    // The standardised chunk of the same query `act` ran (in its precision).
     let net_actions = {
+        let w = query::QueryWeights::new(p.net(), p.precision()).unwrap();
+        let input = p.query_input(&obs).unwrap();
         let _g = tch::no_grad_guard();
-        let a = p.net().forward(&input, false).unwrap().actions;
-        Vec::<f32>::try_from(a.flatten(0, -1)).unwrap()
+        query::query(p.net(), &w, &input, &[]).unwrap().actions
     };
     let hidden = out
         .hidden
@@ -209,4 +210,81 @@ fn f32_act_matches_the_recorded_fixture() {
     let mut p = shipped();
     let worst = compare(&record(&mut p), &want, TOL);
     eprintln!("f32 against the fixture: worst scaled deviation {worst:e}");
+    // The batched training forward, on the padded sequence, still gives the same chunk.
+    let (s, imgs) = (fixture_state(), fixture_images());
+    let input = p
+        .input(&observation(&s, Some(&imgs), INSTRUCTION), INSTRUCTION)
+        .unwrap();
+    let _g = tch::no_grad_guard();
+    let a = p.net().forward(&input, false).unwrap().actions;
+    for (i, (g, w)) in Vec::<f32>::try_from(a.flatten(0, -1))
+        .unwrap()
+        .iter()
+        .zip(&want.net_actions)
+        .enumerate()
+    {
+        close(
+            &format!("forward action {i}"),
+            f64::from(*g),
+            f64::from(*w),
+            TOL,
+        );
+    }
+}
+
+/// How far bf16 moves the query from the f32 fixture (figures for BENCHMARKS.md; bounds loose on purpose).
+#[test]
+fn bf16_act_stays_near_the_f32_fixture() {
+    let want = fixture();
+    let mut p = shipped();
+    p.set_precision(Precision::Bf16).unwrap();
+    let got = record(&mut p);
+    let max_abs =
+        |a: &mut dyn Iterator<Item = (f64, f64)>| a.map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+    let net = max_abs(
+        &mut got
+            .net_actions
+            .iter()
+            .zip(&want.net_actions)
+            .map(|(a, b)| (f64::from(*a), f64::from(*b))),
+    );
+    let arm = max_abs(
+        &mut got
+            .actions
+            .iter()
+            .zip(&want.actions)
+            .flat_map(|(a, b)| (0..6).map(move |k| (a[k], b[k]))),
+    );
+    let flips = got
+        .actions
+        .iter()
+        .zip(&want.actions)
+        .filter(|(a, b)| a[6] != b[6])
+        .count();
+    eprintln!("bf16 against f32: standardised chunk max |Δ| {net:.4}, arm actions max |Δ| {arm:.4}, gripper flips {flips} of {}", want.actions.len());
+    for (g, w) in got.hidden.iter().zip(&want.hidden) {
+        let rel = ((g.sum_sq.sqrt() - w.sum_sq.sqrt()) / w.sum_sq.sqrt()).abs();
+        let last = (&g.rows[4].1, &w.rows[4].1);
+        let num: f64 = last
+            .0
+            .iter()
+            .zip(last.1)
+            .map(|(a, b)| f64::from(a - b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let den: f64 = last
+            .1
+            .iter()
+            .map(|b| f64::from(*b).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        eprintln!(
+            "  layer {}: norm of the grid off by {rel:.2e}, last token relative L2 error {:.2e}",
+            w.layer,
+            num / den
+        );
+    }
+    // Measured 0.0101 and 0.0044 on 2026-12-20; the bounds leave 5× room for other CPUs' bf16 kernels.
+    assert!(net < 0.05, "bf16 chunk moved by {net}");
+    assert!(arm < 0.02, "bf16 arm actions moved by {arm}");
 }

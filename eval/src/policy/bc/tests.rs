@@ -141,7 +141,11 @@ fn hidden_states_match_the_forward_pass_tokens() {
     let input = p.input(&obs, "open the drawer").unwrap();
     let full = p.net().forward(&input, true).unwrap();
     let want = Vec::<f32>::try_from(full.hidden[2].get(0).get(-1)).unwrap();
-    assert_eq!(last, want);
+    // `act` runs the unpadded sequence without a key mask (`query`), the batched forward the padded one with
+    // it: the same arithmetic, summed in another order.
+    for (a, b) in last.iter().zip(&want) {
+        assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{a} vs {b}");
+    }
 }
 
 #[test]
