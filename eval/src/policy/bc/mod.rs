@@ -191,7 +191,8 @@ impl BcPolicy {
     }
 
     /// Chooses which layers [`Policy::act`] returns hidden states for (0: the embedded input, `1..=layers`:
-    /// each encoder layer's output); the default is all of them, an empty list none.
+    /// each encoder layer's output); the default is all of them, an empty list none. Leaving out the last layer
+    /// lets `act` run that layer on the action queries only (~1/8 of its work, [`query`]).
     pub fn set_hidden_layers(&mut self, layers: Vec<u32>) -> Result<(), EvalError> {
         let n = self.config().layers as u32;
         if let Some(l) = layers.iter().find(|l| **l > n) {
@@ -204,7 +205,8 @@ impl BcPolicy {
         Ok(())
     }
 
-    /// Moves the weights to `device` (inference runs where the weights are).
+    /// Moves the weights to `device` (inference runs where the weights are; the next `act` remakes its
+    /// [`Precision`]'s weights there).
     pub fn to_device(&mut self, device: Device) {
         self.net.var_store_mut().set_device(device);
         self.weights = None;
@@ -325,12 +327,15 @@ impl BcPolicy {
         if self.weights.is_none() {
             self.weights = Some(QueryWeights::new(&self.net, self.precision)?);
         }
-        let Some(weights) = &self.weights else {
-            unreachable!("weights were just made")
-        };
+        let weights = self.weights.as_ref().ok_or_else(|| EvalError::Config {
+            field: "precision".into(),
+            reason: "query weights missing".into(),
+        })?;
         let mut keep = vec![false; self.config().layers + 1];
         for &l in &self.hidden_layers {
-            keep[l as usize] = true;
+            if let Some(k) = keep.get_mut(l as usize) {
+                *k = true;
+            }
         }
         let out = {
             let _guard = tch::no_grad_guard();
