@@ -122,6 +122,7 @@ fn records(path: &Path) -> Vec<EpisodeRecord> {
             r.wall_s = 0.0;
             r.chain_us = 0.0;
             r.policy_us = 0.0;
+            r.timing = None;
             r
         })
         .collect()

@@ -65,6 +65,7 @@ fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
     r.wall_s = 0.0;
     r.chain_us = 0.0;
     r.policy_us = 0.0;
+    r.timing = None;
     r
 }
 

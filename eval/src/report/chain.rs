@@ -308,6 +308,8 @@ pub fn overhead_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
 }
 
 /// Where an episode-arm's wall time goes (records with timing only), per arm: medians over episode-arms.
+///
+/// Regression (found in the first demo run with it): the header named 11 columns for rows of 12.
 #[must_use]
 pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
     let mut t = Table::new(
@@ -319,8 +321,9 @@ pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
             "total",
             "scene build",
             "physics",
-            "rendering",
-            "renders",
+            "scene sync",
+            "drawing",
+            "draws",
             "policy",
             "chain",
             "I/O",
@@ -356,4 +359,54 @@ pub fn time_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
             the camera scenes at every observation, drawing rasterises the observations the policy reads \
             (`draws` of them). Each column is its own median, so the parts need not sum to the total.");
     t
+}
+
+#[cfg(test)]
+mod time_tests {
+    use super::*;
+    use crate::benchmark::record::EpisodeTiming;
+    use crate::benchmark::{EpisodeSpec, PerceptionSource};
+
+    /// Regression: the time table's header named 11 columns for rows of 12.
+    #[test]
+    fn regression_the_time_table_has_a_header_per_cell() {
+        let spec = EpisodeSpec {
+            id: 0,
+            init: 0,
+            seed: 0,
+            category: "none".into(),
+            level: 1,
+            split: "t".into(),
+        };
+        let mut r = EpisodeRecord::empty(
+            &spec,
+            Arm::Baseline,
+            "libero_spatial",
+            "t",
+            PerceptionSource::Oracle,
+        );
+        r.wall_s = 3.0;
+        r.timing = Some(EpisodeTiming {
+            build_s: 1.0,
+            physics_s: 0.5,
+            render_s: 2.0,
+            sync_s: 0.25,
+            renders: 4,
+            policy_s: 0.2,
+            chain_s: 0.01,
+            io_s: 0.0,
+            other_s: 0.04,
+        });
+        let t = time_table(&[(Arm::Baseline, &[&r][..])]);
+        assert_eq!(t.rows.len(), 1);
+        assert_eq!(
+            t.rows[0].len(),
+            t.headers.len(),
+            "{:?} vs {:?}",
+            t.headers,
+            t.rows[0]
+        );
+        assert_eq!(t.rows[0][2], "4.00", "total = build + wall + io");
+        assert_eq!(t.rows[0][7], "4", "draws");
+    }
 }
