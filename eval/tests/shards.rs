@@ -9,33 +9,11 @@ use std::time::{Duration, Instant};
 
 use probeact_eval::benchmark::EpisodeRecord;
 
-const BIN: &str = env!("CARGO_BIN_EXE_probeact");
+mod common;
+use common::{manifest, records as read, BIN};
 
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("probeact-shards-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn manifest(d: &Path) -> PathBuf {
-    let m = d.join("m.json");
-    let ok = Command::new(BIN)
-        .args([
-            "manifest",
-            "--suites",
-            "libero_spatial",
-            "--categories",
-            "robot_init",
-            "--per-category",
-            "1",
-        ])
-        .arg("--out")
-        .arg(&m)
-        .status()
-        .unwrap();
-    assert!(ok.success());
-    m
+    common::dir("shards", name)
 }
 
 fn eval(m: &Path, out: &Path, extra: &[&str]) -> Command {
@@ -58,26 +36,6 @@ fn eval(m: &Path, out: &Path, extra: &[&str]) -> Command {
     .arg(out)
     .args(extra);
     c
-}
-
-/// A record without its timings (the only fields allowed to differ between runs).
-fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
-    r.wall_s = 0.0;
-    r.chain_us = 0.0;
-    r.policy_us = 0.0;
-    r.timing = None;
-    r
-}
-
-fn read(p: &Path) -> Vec<EpisodeRecord> {
-    let mut v: Vec<EpisodeRecord> = probeact_eval::benchmark::jsonl::read(p)
-        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-        .records
-        .into_iter()
-        .map(strip)
-        .collect();
-    v.sort_by_key(EpisodeRecord::key);
-    v
 }
 
 #[test]

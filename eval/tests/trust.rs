@@ -11,34 +11,11 @@ use std::time::{Duration, Instant};
 
 use probeact_eval::benchmark::{jsonl, EpisodeRecord};
 
-const BIN: &str = env!("CARGO_BIN_EXE_probeact");
+mod common;
+use common::{manifest, records, BIN};
 
 fn dir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("probeact-trust-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// A robot-init manifest of libero_spatial (one episode per task).
-fn manifest(d: &Path) -> PathBuf {
-    let m = d.join("m.json");
-    let out = Command::new(BIN)
-        .args([
-            "manifest",
-            "--suites",
-            "libero_spatial",
-            "--categories",
-            "robot_init",
-            "--per-category",
-            "1",
-        ])
-        .arg("--out")
-        .arg(&m)
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{out:?}");
-    m
+    common::dir("trust", name)
 }
 
 /// `manifest` with only the episodes of `ids` (ids kept), as a new file.
@@ -78,23 +55,6 @@ fn run(mut c: Command) -> Output {
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn records(p: &Path) -> Vec<EpisodeRecord> {
-    let mut v: Vec<EpisodeRecord> = jsonl::read(p)
-        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-        .records
-        .into_iter()
-        .map(|mut r: EpisodeRecord| {
-            r.wall_s = 0.0;
-            r.chain_us = 0.0;
-            r.policy_us = 0.0;
-            r.timing = None;
-            r
-        })
-        .collect();
-    v.sort_by_key(EpisodeRecord::key);
-    v
 }
 
 /// Regression (issue 16, data loss): `eval --out m.json` on the manifest itself cut its last `}`; a copy of
