@@ -138,7 +138,16 @@ fn a_paired_episode_through_a_stand_in_server_gives_the_in_process_records() {
     let manifest = tmp("manifest.json");
     m.write_json(&manifest).unwrap();
 
-    let (policy, _) = BcPolicy::load(SHIPPED_WEIGHTS, tch::Device::Cpu).unwrap();
+    // One libtorch thread, as `eval`'s workers run: a multi-threaded product sums in another order.
+    tch::set_num_threads(1);
+    let (mut policy, _) = BcPolicy::load(SHIPPED_WEIGHTS, tch::Device::Cpu).unwrap();
+    // As `eval --policy bc` does in process: only the probe's layer, which the server then returns alone
+    // (recorded as that layer, as OpenVLA-OFT's server does for `--hidden_layer L`).
+    let layer =
+        probeact_eval::cli::eval_cmd::resolve_probe_layer(Path::new(SHIPPED_PROBE), None).unwrap();
+    policy
+        .set_hidden_layers(vec![u32::try_from(layer).unwrap()])
+        .unwrap();
     let size = policy.config().image_size.to_string();
     let policy = Mutex::new(policy);
     let server = StandInServer::start(move |req| answer(&policy, req)).unwrap();

@@ -437,6 +437,19 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         _ => args.probe_layer.unwrap_or(0),
     };
     let shard = Shard::resolve(args.shard, args.shard_count)?;
+    // BcPolicy returns only the layer the probe reads (copying out all seven cost ~7 ms of a ~50 ms query);
+    // the loop finds it by its recorded layer.
+    let bc_probe = args.policy.policy == PolicyKind::Bc && perception == PerceptionSource::Probe;
+    let hidden_layers = match (perception, bc_probe) {
+        (PerceptionSource::Oracle, _) => Some(Vec::new()),
+        (_, true) => Some(vec![u32::try_from(probe_layer).map_err(|_| {
+            EvalError::Config {
+                field: "--probe-layer".into(),
+                reason: format!("{probe_layer} is not a layer index"),
+            }
+        })?]),
+        _ => None,
+    };
     let run_config = RunConfig {
         max_steps: args.max_steps.or(manifest.config.max_steps),
         actions_per_query: args.actions_per_query,
@@ -445,7 +458,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         privileged_flush_target: true,
     };
     // One policy built here, before anything is written: a bad weight file or remote config fails now.
-    let image_size = Worker::new(args, &config, 1)?.image_size;
+    let image_size = Worker::new(args, &config, 1, hidden_layers.clone())?.image_size;
     let header = ResultsHeader {
         probeact_results: header::RESULTS_FORMAT,
         manifest: args.manifest.display().to_string(),
@@ -511,7 +524,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     let r = run_pool(
         todo,
         args.jobs,
-        || Worker::new(args, &config, subtasks),
+        || Worker::new(args, &config, subtasks, hidden_layers.clone()),
         |w, (ep, arm)| {
             let mut rec = w.episode(
                 &paths,
@@ -593,12 +606,13 @@ struct Worker {
 }
 
 impl Worker {
+    /// `hidden`: the BcPolicy layers its queries return (`None`: its default).
     fn new(
         args: &EvalArgs,
         config: &InterventionConfig,
         subtasks: usize,
+        hidden: Option<Vec<u32>>,
     ) -> Result<Self, EvalError> {
-        let hidden = args.oracle.then(Vec::new);
         let built = args
             .policy
             .build(default_weights(args).as_deref(), hidden)?;

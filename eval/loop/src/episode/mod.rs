@@ -259,6 +259,22 @@ pub fn run_episode<E: Environment>(
     ep
 }
 
+/// The hidden state the probe reads: the one recorded as layer `layer` (a policy may return only the layers
+/// asked for, as BcPolicy does, or one, as an OpenVLA-OFT server does), else, when no state records its layer,
+/// the `layer`-th.
+fn probe_input(out: &PolicyOutput, layer: usize) -> Option<&probeact_probe::HiddenState> {
+    let want = u32::try_from(layer).ok();
+    match out
+        .hidden
+        .iter()
+        .find(|h| h.layer().is_some() && h.layer() == want)
+    {
+        Some(h) => Some(h),
+        None if out.hidden.iter().all(|h| h.layer().is_none()) => out.hidden.get(layer),
+        None => None,
+    }
+}
+
 #[derive(Default)]
 struct Timing {
     policy_ns: u128,
@@ -345,7 +361,7 @@ fn body<E: Environment>(
             let (sent, record) = match chain.as_mut() {
                 Some(c) => {
                     let perception = match (k, config.perception) {
-                        (0, PerceptionSource::Probe) => match out.hidden.get(config.probe_layer) {
+                        (0, PerceptionSource::Probe) => match probe_input(&out, config.probe_layer) {
                             Some(h) => Perception::Hidden(h),
                             None => {
                                 return Err(LoopError::Shape {
@@ -353,7 +369,11 @@ fn body<E: Environment>(
                                         "policy hidden states (probe layer {})",
                                         config.probe_layer
                                     ),
-                                    expected: format!("more than {} layers", config.probe_layer),
+                                    expected: format!(
+                                        "a hidden state recorded as layer {0} (or, none recording its layer, \
+                                         more than {0})",
+                                        config.probe_layer
+                                    ),
                                     got: out.hidden.len(),
                                 })
                             }

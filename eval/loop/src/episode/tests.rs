@@ -236,3 +236,56 @@ impl Policy for HiddenPolicy {
         Ok(out)
     }
 }
+
+/// A policy returning one hidden state recorded as layer 16 (as an OpenVLA-OFT server replying for
+/// `--hidden_layer 16` does).
+struct OneLayerPolicy(ConstantPolicy, u32);
+
+impl Policy for OneLayerPolicy {
+    fn act(&mut self, obs: &Observation<'_>) -> Result<PolicyOutput, PolicyError> {
+        let mut out = self.0.act(obs)?;
+        out.hidden.push(
+            probeact_probe::HiddenState::new(1, 1, vec![0.0], Default::default())?
+                .with_layer(self.1),
+        );
+        Ok(out)
+    }
+}
+
+/// Regression: the probe's input was the `probe_layer`-th hidden state, so a policy (or server) that returns
+/// only the probe's layer, recorded as such, failed with a shape error.
+#[test]
+fn regression_the_probe_reads_the_hidden_state_recorded_as_its_layer() {
+    for (returned, wanted, ok) in [(16, 16, true), (16, 5, false)] {
+        let mut chain =
+            from_config(FixedProbe::default(), &InterventionConfig::default(), 1).unwrap();
+        let mut env = counter(usize::MAX);
+        let mut p = OneLayerPolicy(
+            ConstantPolicy {
+                chunk: vec![[0.1, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0]; 4],
+            },
+            returned,
+        );
+        let config = EpisodeConfig {
+            max_steps: 8,
+            probe_layer: wanted,
+            ..EpisodeConfig::default()
+        };
+        let ep = run_episode(
+            &mut env,
+            &mut p,
+            Some(ChainRun {
+                chain: &mut chain,
+                execute: true,
+            }),
+            &config,
+            &mut (),
+        );
+        assert_eq!(
+            ep.error.is_none(),
+            ok,
+            "layer {returned} for {wanted}: {:?}",
+            ep.error
+        );
+    }
+}
