@@ -12,7 +12,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
 use std::time::{Duration, Instant};
 
-use probeact_eval::benchmark::EpisodeRecord;
+mod common;
+use common::records as read;
 
 const BIN: &str = env!("CARGO_BIN_EXE_probeact");
 const REPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
@@ -63,25 +64,6 @@ impl Drop for Cluster {
             .arg(&self.run)
             .status();
     }
-}
-
-fn strip(mut r: EpisodeRecord) -> EpisodeRecord {
-    r.wall_s = 0.0;
-    r.chain_us = 0.0;
-    r.policy_us = 0.0;
-    r.timing = None;
-    r
-}
-
-fn read(p: &Path) -> Vec<EpisodeRecord> {
-    let mut v: Vec<EpisodeRecord> = probeact_eval::benchmark::jsonl::read(p)
-        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-        .records
-        .into_iter()
-        .map(strip)
-        .collect();
-    v.sort_by_key(EpisodeRecord::key);
-    v
 }
 
 /// Waits for `child`, failing (and cancelling `job`) past `limit` so a stuck cluster cannot hang the suite.

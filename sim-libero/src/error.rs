@@ -226,18 +226,21 @@ impl SimError {
 /// Result alias of this crate.
 pub type Result<T> = std::result::Result<T, SimError>;
 
+/// An I/O error on an asset file: [`SimError::MissingAsset`] for a missing one, else [`SimError::Io`].
+pub(crate) fn asset_error(path: &std::path::Path, source: std::io::Error) -> SimError {
+    if source.kind() == std::io::ErrorKind::NotFound {
+        SimError::MissingAsset {
+            path: path.to_path_buf(),
+        }
+    } else {
+        SimError::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+}
+
 /// Reads a file to a string, mapping a missing file to [`SimError::MissingAsset`].
 pub(crate) fn read_asset(path: &std::path::Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| {
-        if source.kind() == std::io::ErrorKind::NotFound {
-            SimError::MissingAsset {
-                path: path.to_path_buf(),
-            }
-        } else {
-            SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        }
-    })
+    std::fs::read_to_string(path).map_err(|source| asset_error(path, source))
 }

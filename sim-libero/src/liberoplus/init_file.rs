@@ -32,18 +32,8 @@ pub fn load_init_file(path: &Path) -> Result<InitStates> {
         path: path.to_path_buf(),
         message,
     };
-    let file = std::fs::File::open(path).map_err(|source| {
-        if source.kind() == std::io::ErrorKind::NotFound {
-            SimError::MissingAsset {
-                path: path.to_path_buf(),
-            }
-        } else {
-            SimError::Io {
-                path: path.to_path_buf(),
-                source,
-            }
-        }
-    })?;
+    let file =
+        std::fs::File::open(path).map_err(|source| crate::error::asset_error(path, source))?;
     let mut zip =
         zip::ZipArchive::new(file).map_err(|e| bad(format!("not a torch zip archive: {e}")))?;
     let pkl = zip
