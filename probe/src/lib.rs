@@ -20,6 +20,7 @@
 //! | [`validate`] | `evaluate_probe` on held-out frames | needed |
 //! | [`model`] | the `Probe` trait, `Detection`, `FixedProbe`, `SlotPredictions`, `TargetScaling`; `TrainedProbe` | `TrainedProbe` only |
 //! | [`file`](mod@file) | the probe file: `ProbeFileHeader`, `read_probe_header`; `TrainedProbe::{save, load}` | `save`/`load` only |
+//! | [`portable`] | `PortableProbe`: a probe file read and run in plain Rust (f32, CPU), no libtorch | not needed |
 //! | [`dataset`] | the frame dataset: writer, reader, [`FrameSource`], `MemoryFrames` | not needed |
 //! | [`config`] | `ProbeConfig`, `MlpConfig`, `TrainConfig`, `DeviceChoice`; `DeviceChoice::device` | `device()` only |
 //! | [`synthetic`] | synthetic frames with a known answer; `random_probe` | `random_probe` only |
@@ -55,6 +56,7 @@ pub mod metrics;
 pub mod mlp;
 pub mod model;
 pub mod pca;
+pub mod portable;
 pub mod synthetic;
 #[cfg(feature = "torch")]
 pub mod train;
@@ -80,6 +82,7 @@ pub use model::{Detection, FixedProbe, Probe, SlotPredictions, TargetScaling};
 #[cfg(feature = "torch")]
 pub use pca::Pca;
 pub use pca::{PcaConfig, RowSource, SliceRows};
+pub use portable::PortableProbe;
 #[cfg(feature = "torch")]
 pub use train::{train_probe, EpochLog, TrainReport};
 #[cfg(feature = "torch")]
