@@ -93,3 +93,8 @@ pub use escalation::{Command, Escalation, Response};
 pub use filter::{cbf_project, ClosedForm, SafetyFilter};
 pub use qp::QpFilter;
 pub use zone::{constraint_residual, Zone, SAFETY_TOLERANCE};
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

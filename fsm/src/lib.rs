@@ -157,3 +157,8 @@ impl<T: Detector + ?Sized> Detector for Box<T> {
         (**self).set_blacklist(ids);
     }
 }
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -87,3 +87,8 @@ pub use portable::PortableProbe;
 pub use train::{train_probe, EpochLog, TrainReport};
 #[cfg(feature = "torch")]
 pub use validate::evaluate_probe;
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -127,3 +127,8 @@ pub fn parse(instruction: &str) -> Result<Plan, ParseError> {
 
 #[cfg(test)]
 mod tests;
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -73,3 +73,8 @@ pub use config::{TrackerConfig, MAX_EFFECTIVE_GATE_M};
 pub use error::TrackerError;
 pub use hungarian::HungarianTracker;
 pub use track::{Track, Tracker};
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

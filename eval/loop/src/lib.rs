@@ -36,3 +36,8 @@ pub use policy::{
     WAIT_ACTION,
 };
 pub use remote::{RemoteVla, RemoteVlaConfig};
+
+/// The README's example, compiled and run as a doctest (`cargo test --doc`).
+#[doc = include_str!("../README.md")]
+#[cfg(doctest)]
+pub struct ReadmeDoctests;

@@ -220,7 +220,7 @@ fn tracks_to_py<'py>(py: Python<'py>, tracks: &[Track]) -> PyResult<Bound<'py, P
 /// `filter(x, u, zones)` for either filter: checked input, the GIL released while it solves.
 fn run_filter<'py>(
     py: Python<'py>,
-    filter: &mut (impl SafetyFilter + Send),
+    filter: &mut impl SafetyFilter,
     x: &Bound<'py, PyAny>,
     u: &Bound<'py, PyAny>,
     zones: &Bound<'py, PyAny>,
