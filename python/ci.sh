@@ -11,7 +11,7 @@ VENV="$ROOT/.deps/venv-py"
 WHEELS="$ROOT/.deps/wheels"
 # ziglang: maturin links with zig against glibc 2.17 stubs, so the wheel is manylinux2014 (glibc >= 2.17),
 # whatever glibc the build machine has.
-PINS=("maturin[zig]==1.16.0" ziglang==0.17.1 pytest==9.2.0 numpy==2.4.6)
+PINS=("maturin[zig]==1.16.0" ziglang==0.17.1 pytest==9.2.0 numpy==2.4.6 mypy==2.5.0)
 
 if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -m pip --version >/dev/null 2>&1; then
   rm -rf "$VENV"

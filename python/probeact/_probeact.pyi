@@ -2,10 +2,12 @@
 units for actions (LIBERO's OSC: 1 unit = 0.05 m of commanded displacement per 20 Hz step)."""
 
 import os
-from typing import Any, Mapping, Optional, Sequence, Tuple, TypedDict, Union
+from typing import Any, Mapping, Optional, Sequence, Tuple, TypedDict, Union, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = ["ClosedForm", "Intervention", "Probe", "QpFilter", "Tracker", "__version__", "default_config"]
 
 __version__: str
 
@@ -59,6 +61,7 @@ class Track(TypedDict):
     detection: Optional[int]
     seen: bool
 
+@final
 class Intervention:
     """The ProbeAct chain of one control step: probe -> tracker -> state machine -> escalation -> CBF filter.
 
@@ -70,15 +73,15 @@ class Intervention:
     Raises MissingFileError, ProbeFileError, ConfigError, InputError.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         probe: Optional[_Path] = None,
         config: Optional[_Path] = None,
         *,
         config_toml: Optional[str] = None,
         subtasks: int = 1,
         layout: Optional[Layout] = None,
-    ) -> None: ...
+    ) -> "Intervention": ...
     def step(
         self,
         action: _Vec,
@@ -118,10 +121,11 @@ class Intervention:
     def probe(self) -> Optional[dict[str, Any]]:
         """The probe file's header (config, widths, provenance), or None."""
 
+@final
 class Probe:
     """A trained probe file, run in plain Rust (float32, CPU; no libtorch)."""
 
-    def __init__(self, path: _Path) -> None: ...
+    def __new__(cls, path: _Path) -> "Probe": ...
     def predict(
         self,
         hidden: npt.NDArray[np.float32],
@@ -142,6 +146,7 @@ class Probe:
     @property
     def header(self) -> dict[str, Any]: ...
 
+@final
 class Tracker:
     """Online Hungarian identity tracking with a spatial gate (paper section 3.2).
 
@@ -149,14 +154,14 @@ class Tracker:
     smoothing (0..1, 0). Unknown keys and out-of-range values raise InputError.
     """
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         *,
         gate: float = ...,
         max_misses: int = ...,
         widen_gate_when_coasting: bool = ...,
         smoothing: float = ...,
-    ) -> None: ...
+    ) -> "Tracker": ...
     def update(self, detections: _Rows) -> list[Track]:
         """One frame of detections (any order) -> every live track, sorted by id."""
     @property
@@ -166,19 +171,21 @@ class Tracker:
     @property
     def config(self) -> dict[str, Any]: ...
 
+@final
 class ClosedForm:
     """The closed-form CBF filter (Eq. 2), zones applied in sequence. gamma: the CBF rate (cbf.gamma)."""
 
-    def __init__(self, gamma: float = 10.0) -> None: ...
+    def __new__(cls, gamma: float = ...) -> "ClosedForm": ...
     def filter(self, x: _Vec, u: _Vec, zones: Sequence[_Zone]) -> npt.NDArray[np.float64]:
         """The translation closest to u with grad h(x)^T u >= -gamma h(x) for every zone; u itself when safe."""
     @property
     def gamma(self) -> float: ...
 
+@final
 class QpFilter:
     """The CBF filter as one QP over all zones (Clarabel). gamma: the CBF rate (cbf.gamma)."""
 
-    def __init__(self, gamma: float = 10.0) -> None: ...
+    def __new__(cls, gamma: float = ...) -> "QpFilter": ...
     def filter(self, x: _Vec, u: _Vec, zones: Sequence[_Zone]) -> npt.NDArray[np.float64]:
         """As ClosedForm.filter, all zones jointly."""
     @property
