@@ -120,6 +120,11 @@ fn render_err(e: impl std::fmt::Debug) -> SimError {
 }
 
 impl Cameras {
+    /// The options these cameras were made with.
+    pub fn config(&self) -> &CameraConfig {
+        &self.config
+    }
+
     /// Creates the EGL contexts and the scenes for `model`.
     pub fn new(model: &MjModel, config: CameraConfig) -> Result<Self> {
         if config.size == 0 || config.size > 480 {

@@ -1,10 +1,12 @@
 //! The LIBERO environment: reset from an init state, step with 7-D actions, observations and success.
 
 mod ids;
+mod liberoplus;
 mod obs;
 mod perturbed;
 mod state;
 
+pub use liberoplus::{noise_of, Instruction, INIT_ROW};
 pub use obs::{mat2quat, quat2axisangle, EnvConfig, Observation, StepResult};
 
 use ids::{burners, hide_sites, Burner, Ids};
@@ -66,6 +68,10 @@ pub struct Env {
     frame: u64,
     /// The perturbation and its precomputed ids (None: nominal, and every hook below is skipped).
     applied: Option<Box<perturbed::Applied>>,
+    /// The arm joints robosuite's reset writes before the init state (`init_qpos`).
+    reset_arm: [f64; 7],
+    /// The LIBERO-plus variant run by its own rules ([`Env::liberoplus`]).
+    liberoplus: Option<Box<liberoplus::LiberoPlusRun>>,
 }
 
 /// Where an env's time went, seconds, summed since it was made.
@@ -115,6 +121,18 @@ impl Env {
         config: EnvConfig,
     ) -> Result<Self> {
         let init_states = InitStates::load(&task.init_path)?;
+        Self::from_parts_with(task, problem, scene, extra, config, init_states)
+    }
+
+    /// [`Env::from_parts`] with the init states given (LIBERO-plus's own files).
+    pub(crate) fn from_parts_with(
+        task: Task,
+        problem: Problem,
+        scene: Scene,
+        extra: &[crate::compose::SceneInstance],
+        config: EnvConfig,
+        init_states: InitStates,
+    ) -> Result<Self> {
         let mut base_model = MjModel::from_xml_string(&scene.xml).map_err(|e| {
             SimError::Mujoco {
                 message: format!("{e}"),
@@ -182,6 +200,8 @@ impl Env {
             init_nv,
             frame: 0,
             applied: None,
+            reset_arm: INIT_QPOS,
+            liberoplus: None,
         })
     }
 
@@ -241,7 +261,7 @@ impl Env {
         self.data.reset();
         // Robot reset: arm at init_qpos, controller created there (its cache is what the first sub-step uses).
         for (i, a) in self.ids.arm_qpos.iter().enumerate() {
-            self.data.qpos_mut()[*a] = INIT_QPOS[i];
+            self.data.qpos_mut()[*a] = self.reset_arm[i];
         }
         self.data.forward();
         let reset_state = self.arm_state();
@@ -355,6 +375,8 @@ impl Env {
             if let Some(a) = &self.applied {
                 images.agentview = a.perturbation.agentview_image(images.agentview, frame)?;
             }
+            let orientation = c.config().orientation;
+            images.agentview = self.liberoplus_noise(images.agentview, frame, orientation)?;
             self.images = Some(images);
             self.pending = None;
             self.timing.render_s += t.elapsed().as_secs_f64();

@@ -112,8 +112,12 @@ impl Env {
         self.applied.as_ref().map_or(NOMINAL, |a| &a.perturbation)
     }
 
-    /// The instruction the policy is given: the paraphrase under a language perturbation, else the BDDL's.
+    /// The instruction the policy is given: a LIBERO-plus variant's ([`Env::liberoplus`]); the paraphrase
+    /// under a language perturbation; else the BDDL's.
     pub fn instruction(&self) -> &str {
+        if let Some(l) = &self.liberoplus {
+            return &l.instruction;
+        }
         self.perturbation().instruction(&self.problem.language)
     }
 

@@ -1,14 +1,21 @@
 //! A benchmark manifest of LIBERO-plus's own variants: one [`Episode`] per variant, `task` its base LIBERO
-//! task, `perturbation` `none` (the variant's own files define it), `liberoplus` naming the variant and whether
-//! it runs exactly ([`LiberoPlusEpisode`]), `init_state` 0. `--sample N` keeps N variants stratified by
+//! task, `perturbation` `none` (the variant's own files define it) or, for a variant whose assets no registry
+//! ships, the rule-drawn substitute of its category ([`substitute`]), `liberoplus` naming the variant and
+//! whether it runs exactly ([`LiberoPlusEpisode`]), `init_state` [`crate::env::INIT_ROW`] (0: LIBERO-plus's
+//! `initial_states[episode_idx]` with one trial per variant). `--sample N` keeps N variants stratified by
 //! (category, level): each stratum gets its share of N by largest remainder, and within it the variants with
 //! the smallest SplitMix64 keys of (seed, name) — deterministic in the seed, independent of the others.
 
-use super::{parse_name, variants_of, Variant};
+use super::{parse_name, variants_of, Params, Variant};
 use crate::error::{Result, SimError};
 use crate::paths::DataPaths;
+use crate::perturb::background::shipped_textures;
+use crate::perturb::layout::shipped_objects;
 use crate::perturb::rng::splitmix64;
-use crate::perturb::{Category, Episode, Manifest, ManifestConfig, Perturbation};
+use crate::perturb::{
+    BackgroundPerturb, Category, Episode, LayoutPerturb, LightPerturb, Manifest, ManifestConfig,
+    Perturbation,
+};
 use crate::suite::Suite;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -169,25 +176,93 @@ pub fn build_manifest(
         base_seed,
         ..ManifestConfig::default()
     };
+    let mut pools = Pools::default();
     let episodes = chosen
         .into_iter()
         .enumerate()
-        .map(|(id, v)| Episode {
-            id,
-            suite: v.suite,
-            task: v.parsed.base.clone(),
-            init_state: 0,
-            category: v.category,
-            level: v.level,
+        .map(|(id, v)| {
             // splitmix64 is a bijection, so distinct ids give distinct seeds.
-            seed: splitmix64(base_seed.wrapping_add(id as u64)),
-            perturbation: Perturbation::None,
-            liberoplus: Some(LiberoPlusEpisode {
-                exact: v.exact(),
-                missing: v.missing,
-                variant: v.name,
-            }),
+            let seed = splitmix64(base_seed.wrapping_add(id as u64));
+            let perturbation = if v.needs_substitute() {
+                substitute(paths, &mut pools, &v, seed)?
+            } else {
+                Perturbation::None
+            };
+            Ok(Episode {
+                id,
+                suite: v.suite,
+                task: v.parsed.base.clone(),
+                init_state: crate::env::INIT_ROW,
+                category: v.category,
+                level: v.level,
+                seed,
+                perturbation,
+                liberoplus: Some(LiberoPlusEpisode {
+                    exact: v.exact(),
+                    missing: v.missing.iter().chain(&v.unfaithful).cloned().collect(),
+                    variant: v.name,
+                }),
+            })
         })
-        .collect();
+        .collect::<Result<Vec<_>>>()?;
     Ok(Manifest { config, episodes })
+}
+
+/// The shipped textures and objects substitutes draw from, read once when first needed.
+#[derive(Default)]
+struct Pools {
+    textures: Option<Vec<String>>,
+    objects: Option<Vec<String>>,
+}
+
+/// The rule-drawn stand-in for a variant whose assets are not installed, from `seed` (the rules of the
+/// rule-drawn manifests, `crate::perturb`): light → [`LightPerturb::sample`] at level `1 + splitmix64(seed) mod
+/// 5` (LIBERO-plus's light variants carry no size); table / table-and-wall → [`BackgroundPerturb::sample`]
+/// over the shipped textures; `_add_` → a distractor drawn from the shipped objects; `_level` with a missing
+/// object → the region shift of its level. Errors for a category that never needs one.
+fn substitute(
+    paths: &DataPaths,
+    pools: &mut Pools,
+    v: &Variant,
+    seed: u64,
+) -> Result<Perturbation> {
+    Ok(match v.parsed.params {
+        Params::Light { .. } => Perturbation::Light(LightPerturb::sample(
+            1 + (splitmix64(seed) % 5) as u8,
+            seed,
+        )?),
+        Params::Table { .. } | Params::TableWall { .. } => {
+            if pools.textures.is_none() {
+                pools.textures = Some(shipped_textures(paths)?);
+            }
+            let t = pools.textures.as_deref().unwrap_or_default();
+            Perturbation::Background(BackgroundPerturb::sample(t, seed)?)
+        }
+        Params::Add { .. } => {
+            if pools.objects.is_none() {
+                pools.objects = Some(shipped_objects(paths)?);
+            }
+            let objects = pools.objects.as_deref().unwrap_or_default();
+            let i = (splitmix64(seed ^ 0xD157) % objects.len().max(1) as u64) as usize;
+            let object = objects.get(i).cloned().ok_or_else(|| SimError::Config {
+                field: "manifest.liberoplus",
+                message: "no shipped objects to draw a distractor from".into(),
+            })?;
+            Perturbation::Layout(LayoutPerturb::Distractor { object, seed })
+        }
+        Params::Shift { level, .. } => Perturbation::Layout(LayoutPerturb::RegionShift {
+            level: level.clamp(1, 5) as u8,
+            seed,
+        }),
+        Params::View { .. } | Params::Language { .. } => {
+            return Err(SimError::Config {
+                field: "manifest.liberoplus",
+                message: format!(
+                    "{}: its files are all in the wheel, yet reported missing: {}",
+                    v.name,
+                    v.missing.join(", ")
+                ),
+            })
+        }
+    })
 }

@@ -59,15 +59,28 @@
 //! Angles are used as written (350 = −10° as a rotation).
 //!
 //! Robot init, `initstate_K` (`env_wrapper.py`): K ≠ 0 makes the robot `"Panda" + K`, which the problem
-//! class turns into `MountedPandaK` (`envs/robots/mounted_panda.py`): a `MountedPanda` whose `init_qpos` is the
-//! literal array there ([`robot_init_qpos`] reads it). The init state file is still the base task's: robosuite
-//! resets the arm to `init_qpos` and LIBERO's `set_init_state` then overwrites qpos from the file — the next
-//! engineer must check, against LIBERO-plus's Python, which of the two the first observation shows.
+//! class turns into `MountedPandaK` (`envs/robots/mounted_panda.py`; the floor class's `OnTheGroundPandaK`
+//! has the same 500 vectors): a `MountedPanda` whose `init_qpos` is the literal array there
+//! ([`robot_init_qpos`] reads it). The init state file is still the base task's. Settled (2026-12-20, from
+//! the wheel's and robosuite 1.4.0's Python): robosuite's reset writes `init_qpos` and creates the controller
+//! there (`robosuite/robots/robot.py` `Robot.reset` → `_load_controller`; `controllers/base_controller.py`
+//! `Controller.__init__` takes `initial_joint` and the goal from that pose), then LIBERO's `set_init_state`
+//! (`env_wrapper.py` `ControlEnv.regenerate_obs_from_state`) overwrites qpos/qvel from the file and returns the
+//! first observation: **the init state wins** — the first observation shows the file's (nominal) arm, and
+//! `init_qpos` acts only through the controller (first-sub-step cache, orientation goal, null-space target).
+//! [`crate::Env::liberoplus`] runs it so.
 //!
-//! Sensor noise, `_noise_K` (`env_wrapper.py` `ControlEnv.step`/`reset`, agentview image only, every step):
-//! K 1…10 motion blur (ImageMagick `MotionBlurImage`, radius/sigma from a 10-entry table, angle uniform in
-//! ±45°), 11…20 Gaussian blur σ = K − 10 (skimage), 21…30 zoom blur, 31…40 fog (plasma fractal), 41…50 glass
-//! blur, each at severity (K − 1) mod 10 + 1 with the tables in that file.
+//! Which init row: LIBERO-plus's evaluation takes `initial_states[episode_idx]` with one trial per variant,
+//! so row 0 ([`crate::env::INIT_ROW`]); the `_add_`/`_level` files hold one state.
+//!
+//! Instruction: [`crate::env::Instruction`] (clean by default; the file-name form of issues #64/#65 as an
+//! option).
+//!
+//! Sensor noise, `_noise_K` (`env_wrapper.py` `ControlEnv.step`/`reset`, agentview image only, after every
+//! step; the `set_init_state` observation is left clean): K 1…10 motion blur (ImageMagick `MotionBlurImage`,
+//! radius/sigma from a 10-entry table, angle uniform in ±45°), 11…20 Gaussian blur σ = K − 10 (skimage),
+//! 21…30 zoom blur, 31…40 fog (plasma fractal), 41…50 glass blur, each at severity (K − 1) mod 10 + 1 with
+//! the tables in that file. The kinds that draw random numbers are `exact: false` ([`unfaithful_noise`]).
 //!
 //! Light, `_light_K`: the BDDL's problem is `Libero_Tabletop_Manipulation_tabletop_light_…`, whose class loads
 //! `scene_xml` `scenes/lights/<…>.xml`. Background, `_table_K`/`_tb_K`: problem
@@ -77,6 +90,7 @@
 //! way; `_levelK_sampleN` BDDLs move the task's own objects (new regions, `:yaw_rotation`).
 
 mod assets;
+pub mod camera;
 pub mod init_file;
 pub mod manifest;
 pub mod name;
@@ -85,6 +99,7 @@ pub mod task_map;
 #[cfg(test)]
 mod tests;
 
+pub use crate::env::Instruction;
 pub use assets::{
     missing_objects, missing_scene, problem_name, problem_scenes, robot_init_qpos, SceneNeeds,
     Scenes,
@@ -119,14 +134,23 @@ pub struct Variant {
     pub bddl: PathBuf,
     /// The init-state file.
     pub init_file: PathBuf,
-    /// What is missing from the installed data to run it as LIBERO-plus does (empty: exact).
+    /// What is missing from the installed data to run it as LIBERO-plus does (non-empty: it runs a
+    /// rule-drawn substitute).
     pub missing: Vec<String>,
+    /// Why it runs by LIBERO-plus's rules but cannot give LIBERO-plus's very episode although its files are
+    /// installed (sensor noise drawn from numpy's global RNG; see [`unfaithful_noise`]).
+    pub unfaithful: Vec<String>,
 }
 
 impl Variant {
-    /// Whether every asset it needs is installed.
+    /// Whether it runs exactly as LIBERO-plus runs it: every asset installed, nothing drawn differently.
     pub fn exact(&self) -> bool {
-        self.missing.is_empty()
+        self.missing.is_empty() && self.unfaithful.is_empty()
+    }
+
+    /// Whether a substitute must stand in for it (assets missing).
+    pub fn needs_substitute(&self) -> bool {
+        !self.missing.is_empty()
     }
 
     /// The instruction LIBERO-plus's benchmark gives for a non-language variant: its file name with `_` → ` `
@@ -162,42 +186,101 @@ pub fn variants_of(
         path: task_map_path(paths),
         message: format!("no suite {}", suite.name()),
     })?;
-    let root = paths.liberoplus();
-    let bddl_dir = root.join("bddl_files").join(suite.name());
-    let init_dir = root.join("init_files");
     names
         .iter()
         .enumerate()
-        .map(|(index, name)| {
-            let parsed = parse_name(name).map_err(|message| SimError::TaskMap {
-                path: task_map_path(paths),
-                message: format!("{}: {message}", suite.name()),
-            })?;
-            let category = parsed.params.category();
-            let (bddl, init_file) = files(&bddl_dir, &init_dir, suite, name, &parsed);
-            for f in [&bddl, &init_file] {
-                crate::suite::require_file(f)?;
-            }
-            let missing = match parsed.params {
-                Params::Light { .. } | Params::Table { .. } | Params::TableWall { .. } => {
-                    missing_scene(paths, scenes, &bddl)?
-                }
-                Params::Add { .. } | Params::Shift { .. } => missing_objects(paths, &bddl)?,
-                _ => Vec::new(),
-            };
-            Ok(Variant {
-                suite,
-                index,
-                name: name.clone(),
-                level: parsed.params.level(),
-                category,
-                parsed,
-                bddl,
-                init_file,
-                missing,
-            })
-        })
+        .map(|(index, name)| variant_at(paths, suite, index, name, scenes))
         .collect()
+}
+
+/// The variant `name` of `suite` (its position from `map`), with its files checked to exist; an error names
+/// a variant the task map does not list.
+pub fn variant_named(
+    paths: &DataPaths,
+    suite: Suite,
+    name: &str,
+    map: &TaskMap,
+    scenes: &Scenes,
+) -> Result<Variant> {
+    let index = map
+        .get(suite.name())
+        .and_then(|names| names.iter().position(|n| n == name))
+        .ok_or_else(|| SimError::TaskMap {
+            path: task_map_path(paths),
+            message: format!("{}: no variant {name}", suite.name()),
+        })?;
+    variant_at(paths, suite, index, name, scenes)
+}
+
+fn variant_at(
+    paths: &DataPaths,
+    suite: Suite,
+    index: usize,
+    name: &str,
+    scenes: &Scenes,
+) -> Result<Variant> {
+    let root = paths.liberoplus();
+    let bddl_dir = root.join("bddl_files").join(suite.name());
+    let init_dir = root.join("init_files");
+    let parsed = parse_name(name).map_err(|message| SimError::TaskMap {
+        path: task_map_path(paths),
+        message: format!("{}: {message}", suite.name()),
+    })?;
+    let category = parsed.params.category();
+    let (bddl, init_file) = files(&bddl_dir, &init_dir, suite, name, &parsed);
+    for f in [&bddl, &init_file] {
+        crate::suite::require_file(f)?;
+    }
+    let missing = match parsed.params {
+        Params::Light { .. } | Params::Table { .. } | Params::TableWall { .. } => {
+            let mut m = missing_scene(paths, scenes, &bddl)?;
+            if m.is_empty() {
+                // Installed, but composed by a problem class of its own (floor and wall styles, a scene
+                // XML) that this crate does not build: a substitute runs, said as such.
+                m.push(format!(
+                    "problem class {}: its scene styles are not composed by this crate",
+                    problem_name(&bddl)?
+                ));
+            }
+            m
+        }
+        Params::Add { .. } | Params::Shift { .. } => missing_objects(paths, &bddl)?,
+        _ => Vec::new(),
+    };
+    let unfaithful = match parsed.params {
+        Params::View { noise, .. } => unfaithful_noise(noise).into_iter().collect(),
+        _ => Vec::new(),
+    };
+    Ok(Variant {
+        suite,
+        index,
+        name: name.to_string(),
+        level: parsed.params.level(),
+        category,
+        parsed,
+        bddl,
+        init_file,
+        missing,
+        unfaithful,
+    })
+}
+
+/// Why a `_noise_K` variant's images cannot be LIBERO-plus's own (`None` for the kinds that draw nothing:
+/// Gaussian blur 11…20 and zoom blur 21…30, computed as skimage/scipy compute them). Motion blur (1…10), fog
+/// (31…40) and glass blur (41…50) draw per frame from numpy's global RNG, whose state in LIBERO-plus's
+/// evaluation depends on everything the process drew before (resets, earlier episodes); ours are drawn from
+/// the episode seed with the same distributions. Motion blur also goes through ImageMagick, computed here
+/// from its kernel definition without a bit-level check.
+pub fn unfaithful_noise(noise: u32) -> Option<String> {
+    let kind = match noise {
+        1..=10 => "motion blur (random angle; ImageMagick)",
+        31..=40 => "fog (random plasma fractal)",
+        41..=50 => "glass blur (random pixel shuffle)",
+        _ => return None,
+    };
+    Some(format!(
+        "noise {noise}: {kind} drawn from numpy's global RNG in LIBERO-plus; ours from the episode seed"
+    ))
 }
 
 /// The BDDL and init file of a variant (module docs, "Files").

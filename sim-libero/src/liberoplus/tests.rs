@@ -184,6 +184,11 @@ fn all_variants_of_the_installed_data() {
             e.0 += 1;
             e.1 += usize::from(x.exact());
             assert!((1..=5).contains(&x.level));
+            if !x.needs_substitute() {
+                // What runs from its own files has a BDDL of a problem class this crate composes.
+                crate::bddl::Problem::from_file(&x.bddl)
+                    .unwrap_or_else(|err| panic!("{}: {err}", x.name));
+            }
             if x.category == Category::Light {
                 assert!(!x.exact(), "{} has its light scene installed?", x.name);
             }
@@ -191,7 +196,13 @@ fn all_variants_of_the_installed_data() {
                 x.category,
                 Category::Camera | Category::RobotInit | Category::SensorNoise | Category::Language
             ) {
-                assert!(x.exact());
+                // Their files are all in the wheel; only the random noise kinds are not LIBERO-plus's own.
+                assert!(!x.needs_substitute(), "{}", x.name);
+                let noise = match x.parsed.params {
+                    Params::View { noise, .. } => noise,
+                    _ => 0,
+                };
+                assert_eq!(x.exact(), unfaithful_noise(noise).is_none(), "{}", x.name);
             }
         }
         eprintln!("{suite}: (variants, exact) per category {per:?}");

@@ -107,11 +107,16 @@ impl Manifest {
                 ));
             }
             if let Some(lp) = &e.liberoplus {
-                // A LIBERO-plus variant: its name fixes task, category and level; nothing is drawn.
-                if e.perturbation != Perturbation::None {
+                // A LIBERO-plus variant: its name fixes task, category and level; nothing is drawn, except
+                // the rule-drawn substitute of a variant whose assets are not installed.
+                if e.perturbation != Perturbation::None
+                    && (lp.exact || e.perturbation.category() != e.category)
+                {
                     return Err(bad(
                         "perturbation",
-                        "a LIBERO-plus variant's perturbation must be none".into(),
+                        "a LIBERO-plus variant's perturbation must be none, or a substitute of its own \
+                         category when it is not exact"
+                            .into(),
                     ));
                 }
                 lp.check(&e.task, e.category, e.level)

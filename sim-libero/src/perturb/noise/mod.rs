@@ -3,10 +3,10 @@
 //! its 10-severity tables copied below), in Rust on [`RgbImage`]s.
 //!
 //! Faithful to the Python except where noted: Gaussian filtering is scipy's (`truncate 4`, `mode nearest`,
-//! spatial axes only) as skimage calls it; motion blur is ImageMagick's `MotionBlurImage` kernel (one-sided
+//! spatial axes only) as skimage calls it, in its arithmetic order ([`gaussian`]); motion blur is ImageMagick's `MotionBlurImage` kernel (one-sided
 //! Gaussian of width `2·radius + 1` along the angle, edge pixels repeated) computed directly rather than through
 //! a PNG round trip; zoom blur generalises `clipped_zoom` to non-square images (crop `ceil(n/z)` per axis, linear
-//! zoom with scipy's corner-aligned grid, centre trim); fog's plasma map is `max(256, next power of two)` wide so
+//! zoom with scipy's corner-aligned grid, centre trim, in float32 as LIBERO-plus computes it); fog's plasma map is `max(256, next power of two)` wide so
 //! images above 256 px also work; float → u8 truncates as `astype(np.uint8)` does (motion blur rounds, as
 //! ImageMagick does). LIBERO-plus draws from numpy's global RNG on every frame; here each frame's randomness comes
 //! from `(seed, frame)`, so an episode replays bit for bit.
@@ -109,7 +109,7 @@ impl SensorNoise {
                 motion_blur(&img.data, w, h, radius, sigma, angle)
             }
             NoiseKind::GaussianBlur => to_u8(&gaussian(&x, w, h, (s + 1) as f64)),
-            NoiseKind::ZoomBlur => to_u8(&zoom_blur(&x, w, h, ZOOM[s])),
+            NoiseKind::ZoomBlur => zoom_blur(&img.data, w, h, ZOOM[s]),
             NoiseKind::Fog => to_u8(&fog(&x, w, h, s, &mut r)),
             NoiseKind::GlassBlur => to_u8(&glass_blur(&x, w, h, s, &mut r)),
         };
@@ -128,43 +128,70 @@ pub(crate) fn to_u8(x: &[f64]) -> Vec<u8> {
         .collect()
 }
 
+/// numpy's `sum` of a contiguous float64 array (`pairwise_sum` in `loops_utils.h`: a plain loop below 8
+/// values, 8 accumulators up to 128, halves above), so a kernel normalises to the same bits.
+pub(crate) fn numpy_sum(a: &[f64]) -> f64 {
+    let n = a.len();
+    if n < 8 {
+        return a.iter().fold(0.0, |s, v| s + v);
+    }
+    if n <= 128 {
+        let mut r = [0.0; 8];
+        r.copy_from_slice(&a[..8]);
+        let mut i = 8;
+        while i < n - n % 8 {
+            for (j, rj) in r.iter_mut().enumerate() {
+                *rj += a[i + j];
+            }
+            i += 8;
+        }
+        let mut res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+        for v in &a[i..] {
+            res += v;
+        }
+        return res;
+    }
+    let n2 = n / 2;
+    let n2 = n2 - n2 % 8;
+    numpy_sum(&a[..n2]) + numpy_sum(&a[n2..])
+}
+
 /// scipy `gaussian_filter` over the two spatial axes of an interleaved RGB float image (`truncate = 4`,
-/// `mode = 'nearest'`), as skimage's `gaussian(..., channel_axis=-1)` calls it.
+/// `mode = 'nearest'`), as skimage's `gaussian(..., channel_axis=-1)` calls it, in scipy's arithmetic:
+/// `_gaussian_kernel1d` (`exp(-0.5 / σ² · x²)` normalised by numpy's sum), rows (axis 0) first, then
+/// columns, each output `x₀·w₀ + Σ_{j=r..1} (x₋ⱼ + xⱼ)·wⱼ` (`NI_Correlate1D`'s symmetric branch). Byte-exact
+/// against LIBERO-plus's output except where numpy's SIMD `exp` is 1 ulp off the correctly rounded value
+/// that libm (used here) gives (see `tests/liberoplus_parity.rs`).
 pub(crate) fn gaussian(x: &[f64], w: usize, h: usize, sigma: f64) -> Vec<f64> {
-    let radius = (4.0 * sigma + 0.5) as isize;
-    let k: Vec<f64> = (-radius..=radius)
-        .map(|i| (-0.5 * (i * i) as f64 / (sigma * sigma)).exp())
-        .collect();
-    let sum: f64 = k.iter().sum();
-    let k: Vec<f64> = k.iter().map(|v| v / sum).collect();
-    let clamp = |i: isize, n: usize| i.clamp(0, n as isize - 1) as usize;
-    let mut tmp = vec![0.0; x.len()];
-    for yy in 0..h {
-        for xx in 0..w {
+    let radius = (4.0 * sigma + 0.5) as usize;
+    let c = -0.5 / (sigma * sigma);
+    let r = radius as isize;
+    let phi: Vec<f64> = (-r..=r).map(|i| (c * (i * i) as f64).exp()).collect();
+    let sum = numpy_sum(&phi);
+    // k[j] = weight at offset j from the centre (symmetric).
+    let k: Vec<f64> = phi[radius..].iter().map(|v| v / sum).collect();
+    let pass = |src: &[f64], n: usize, at: &dyn Fn(usize, usize) -> usize, lines: usize| {
+        let mut out = vec![0.0; src.len()];
+        let clamp = |i: isize| i.clamp(0, n as isize - 1) as usize;
+        for line in 0..lines {
             for c in 0..3 {
-                let mut acc = 0.0;
-                for (j, kv) in k.iter().enumerate() {
-                    let sx = clamp(xx as isize + j as isize - radius, w);
-                    acc += kv * x[(yy * w + sx) * 3 + c];
+                for i in 0..n {
+                    let v = |p: usize| src[at(line, p) * 3 + c];
+                    let mut acc = v(i) * k[0];
+                    for j in (1..=radius).rev() {
+                        let j = j as isize;
+                        acc +=
+                            (v(clamp(i as isize - j)) + v(clamp(i as isize + j))) * k[j as usize];
+                    }
+                    out[at(line, i) * 3 + c] = acc;
                 }
-                tmp[(yy * w + xx) * 3 + c] = acc;
             }
         }
-    }
-    let mut out = vec![0.0; x.len()];
-    for yy in 0..h {
-        for xx in 0..w {
-            for c in 0..3 {
-                let mut acc = 0.0;
-                for (j, kv) in k.iter().enumerate() {
-                    let sy = clamp(yy as isize + j as isize - radius, h);
-                    acc += kv * tmp[(sy * w + xx) * 3 + c];
-                }
-                out[(yy * w + xx) * 3 + c] = acc;
-            }
-        }
-    }
-    out
+        out
+    };
+    // Axis 0: along y for each column x; then axis 1: along x for each row y.
+    let tmp = pass(x, h, &|col, y| y * w + col, w);
+    pass(&tmp, w, &|row, xx| row * w + xx, h)
 }
 
 /// ImageMagick `MotionBlurImage(radius, sigma, angle)` on u8 RGB (effect.c): kernel width `2·ceil(radius)+1`,
@@ -203,49 +230,76 @@ fn motion_blur(px: &[u8], w: usize, h: usize, radius: f64, sigma: f64, angle_deg
     out
 }
 
-/// `(x + Σ_z clipped_zoom(x, z)) / (n + 1)` over `z` in `np.arange(1, stop, step)`.
-fn zoom_blur(x: &[f64], w: usize, h: usize, (stop, step): (f64, f64)) -> Vec<f64> {
-    // numpy's arange length: ceil((stop − start)/step) in double precision.
+/// `(x + Σ_z clipped_zoom(x, z)) / (n + 1)` over `z` in `np.arange(1, stop, step)`, in float32 as
+/// LIBERO-plus computes it (`x.astype(np.float32)`; scipy's `zoom` interpolates in double and stores float32;
+/// the sum, the division and `· 255` stay float32).
+fn zoom_blur(img: &[u8], w: usize, h: usize, (stop, step): (f64, f64)) -> Vec<u8> {
+    // numpy's arange: length ceil((stop − start)/step); values start + i·(start + step − start).
     let n = ((stop - 1.0) / step).ceil() as usize;
-    let mut acc = x.to_vec();
+    let delta = (1.0 + step) - 1.0;
+    let x: Vec<f32> = img.iter().map(|&v| (f64::from(v) / 255.0) as f32).collect();
+    let mut out = vec![0.0f32; x.len()];
     for i in 0..n {
-        let z = 1.0 + i as f64 * step;
+        let z = 1.0 + i as f64 * delta;
+        if z == 1.0 {
+            // scipy returns the input for a zoom of 1 (and clipped_zoom then crops nothing).
+            out.iter_mut().zip(&x).for_each(|(o, v)| *o += v);
+            continue;
+        }
         let ys = zoom_axis(h, z);
         let xs = zoom_axis(w, z);
-        for (oy, &(y0, y1, fy)) in ys.iter().enumerate() {
-            for (ox, &(x0, x1, fx)) in xs.iter().enumerate() {
+        for (oy, &(y0, y1, ty)) in ys.iter().enumerate() {
+            for (ox, &(x0, x1, tx)) in xs.iter().enumerate() {
                 for c in 0..3 {
-                    let at = |yy: usize, xx: usize| x[(yy * w + xx) * 3 + c];
-                    let top = at(y0, x0) * (1.0 - fx) + at(y0, x1) * fx;
-                    let bot = at(y1, x0) * (1.0 - fx) + at(y1, x1) * fx;
-                    acc[(oy * w + ox) * 3 + c] += top * (1.0 - fy) + bot * fy;
+                    let at = |yy: usize, xx: usize| f64::from(x[(yy * w + xx) * 3 + c]);
+                    let v = at(y0, x0) * (1.0 - ty) * (1.0 - tx)
+                        + at(y0, x1) * (1.0 - ty) * tx
+                        + at(y1, x0) * ty * (1.0 - tx)
+                        + at(y1, x1) * ty * tx;
+                    out[(oy * w + ox) * 3 + c] += v as f32;
                 }
             }
         }
     }
-    acc.iter().map(|v| v / (n + 1) as f64).collect()
+    let div = (n + 1) as f32;
+    x.iter()
+        .zip(&out)
+        .map(|(a, b)| (((a + b) / div).clamp(0.0, 1.0) * 255.0) as u8)
+        .collect()
 }
 
 /// For each output index along an axis of length `len`: the two source indices and the weight of the second,
-/// of `clipped_zoom` (centre crop `ceil(len/z)`, scipy `zoom(order=1)` to `round(crop·z)`, centre trim to `len`).
+/// of `clipped_zoom` (centre crop `ceil(len/z)`, scipy `zoom(order=1)` to `round(crop·z)` with the coordinate
+/// `j · ((crop − 1)/(out − 1))`, centre trim to `len`).
 fn zoom_axis(len: usize, z: f64) -> Vec<(usize, usize, f64)> {
     let crop = ((len as f64 / z).ceil() as usize).clamp(1, len);
     let top = (len - crop) / 2;
-    let zoomed = ((crop as f64 * z).round() as usize).max(1);
+    let zoomed = (round_half_even(crop as f64 * z) as usize).max(1);
+    let ratio = if zoomed > 1 {
+        (crop - 1) as f64 / (zoomed - 1) as f64
+    } else {
+        1.0
+    };
     let trim = zoomed.saturating_sub(len) / 2;
     (0..len)
         .map(|o| {
             let j = (o + trim).min(zoomed - 1);
-            let src = if zoomed > 1 {
-                j as f64 * (crop - 1) as f64 / (zoomed - 1) as f64
-            } else {
-                0.0
-            };
+            let src = j as f64 * ratio;
             let i0 = (src.floor() as usize).min(crop - 1);
             let i1 = (i0 + 1).min(crop - 1);
             (top + i0, top + i1, src - i0 as f64)
         })
         .collect()
+}
+
+/// Python's `round` of a float to an integer (ties to even).
+fn round_half_even(v: f64) -> f64 {
+    let r = v.round();
+    if (v - v.trunc()).abs() == 0.5 && r % 2.0 != 0.0 {
+        r - v.signum()
+    } else {
+        r
+    }
 }
 
 #[cfg(test)]
