@@ -5,6 +5,11 @@ import pathlib
 import subprocess
 import sys
 
+import pytest
+
+# python/ci.sh installs mypy (pinned); elsewhere these two are skipped, not failed.
+pytest.importorskip("mypy")
+
 HERE = pathlib.Path(__file__).parent
 
 
