@@ -33,7 +33,7 @@ class StepFault(TypedDict):
     message: str
 
 class StepRecord(TypedDict):
-    """One control step, as a line of `probeact eval --trace` holds it."""
+    """One control step: the Rust `StepRecord`, as a line of `probeact eval --trace` holds it under `record`."""
 
     detections: list[list[float]]
     tracks: list[TrackRecord]

@@ -6,6 +6,7 @@ import threading
 import time
 
 import numpy as np
+import pytest
 
 import probeact
 from conftest import random_probe_weights, write_probe
@@ -42,16 +43,24 @@ def stall_share(call, repeats=30):
     return float(np.median(shares)), float(np.median([b - a for a, b in windows]))
 
 
-def test_another_thread_runs_python_while_steps_run(tmp_path):
-    # A probe large enough that a step takes tens of milliseconds (about 100 MB of weights read per step),
-    # well above the scheduler's time slices on a loaded machine.
+ACTION, EE = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0], [0.0, 0.0, 1.0]
+
+
+@pytest.fixture(scope="module")
+def big_probe(tmp_path_factory):
+    """A probe large enough that a step takes tens of milliseconds (about 100 MB of weights read per step),
+    well above the scheduler's time slices on a loaded machine; and a hidden state for it."""
     rng = np.random.default_rng(5)
     dims = dict(feature_dim=8192, pca_dim=2048, hidden=[2048, 2048])
-    path = tmp_path / "big.safetensors"
+    path = tmp_path_factory.mktemp("gil") / "big.safetensors"
     write_probe(path, random_probe_weights(rng, **dims), **dims)
+    return path, rng.normal(size=(1, 8192)).astype(np.float32)
+
+
+def test_another_thread_runs_python_while_steps_run(big_probe):
+    path, hidden = big_probe
     loop = probeact.Intervention(path)
-    hidden = rng.normal(size=(1, 8192)).astype(np.float32)
-    action, ee = [0.1, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0], [0.0, 0.0, 1.0]
+    action, ee = ACTION, EE
 
     share, duration = stall_share(lambda: loop.step(action, ee, 0.08, hidden=hidden), 20)
     assert duration > 1e-3, f"a step took {duration * 1e3:.2f} ms: too short to tell"
@@ -63,3 +72,35 @@ def test_another_thread_runs_python_while_steps_run(tmp_path):
     values = [random.random() for _ in range(n)]
     held, _ = stall_share(lambda: sorted(values), 10)
     assert held > 0.5, f"the measurement cannot see a held GIL ({held:.0%})"
+
+
+def test_one_loop_stepped_from_two_threads_refuses_the_second(big_probe):
+    """With the GIL released another thread could reach the same chain mid-step: whichever thread comes
+    second gets PyO3's RuntimeError (already borrowed), and the running step finishes untouched."""
+    path, hidden = big_probe
+    loop, fresh = probeact.Intervention(path), probeact.Intervention(path)
+    errors, results = [], []
+    done = threading.Event()
+
+    def other():
+        while not done.is_set():
+            try:
+                loop.step(ACTION, EE, 0.08)
+            except RuntimeError as e:
+                errors.append(str(e))
+
+    t = threading.Thread(target=other)
+    t.start()
+    try:
+        while len(results) < 10:
+            try:
+                results.append(loop.step(ACTION, EE, 0.08, hidden=hidden)[1]["detections"])
+            except RuntimeError as e:
+                errors.append(str(e))
+    finally:
+        done.set()
+        t.join()
+    assert errors and set(errors) == {"Already borrowed"}
+    # The probe is stateless: every step that ran read this hidden state as a lone loop does.
+    want = fresh.step(ACTION, EE, 0.08, hidden=hidden)[1]["detections"]
+    assert all(r == want for r in results)

@@ -75,7 +75,8 @@ impl PyIntervention {
     }
 
     /// One control step. Returns (action, record): the 7-D action to execute (float64 array) and the
-    /// step's record as a dict (the same fields as a line of `probeact eval --trace`).
+    /// step's record as a dict (the Rust `StepRecord`, as `probeact eval --trace` writes it under
+    /// `record`).
     ///
     /// action: the policy's proposed action, 7 values (translation, rotation, gripper; LIBERO convention).
     /// ee: end-effector position, metres, 3 values. gripper_width: metres.
