@@ -4,7 +4,7 @@
 # libtorch, an image or video encoder, or a command-line parser. `.ci/run` runs this; so can anyone.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
-heavy='^(mujoco-rs|tch|torch-sys|gif|png|color_quant|clap|probeact-sim-libero|probeact-eval) '
+heavy='^(mujoco-rs|tch|torch-sys|gif|png|color_quant|openh264|openh264-sys2|mp4|plotters|clap|probeact-sim-libero|probeact-eval) '
 fail=0
 check() {
   local what="$1"; shift
@@ -13,7 +13,7 @@ check() {
   if [ -n "$found" ]; then
     echo "check_layers: $what pulls heavy dependencies:"; echo "$found" | sed 's/^/  /'; fail=1
   else
-    echo "check_layers: $what: no mujoco-rs, tch, gif, png or clap in its tree"
+    echo "check_layers: $what: no mujoco-rs, tch, gif, png, openh264, mp4, plotters or clap in its tree"
   fi
 }
 check "probeact-loop" -p probeact-loop

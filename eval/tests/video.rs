@@ -1,6 +1,7 @@
 //! `probeact video` end to end at toy scale: the scripted expert (oracle perception), a few steps, 64×64
 //! images without multisampling. The GIF must decode with one frame per rendered step plus the held last
-//! frame, and the episode must be the benchmark's own (the same record as `run_arm`, bit for bit).
+//! frame, and the episode must be the benchmark's own (the same record as `run_arm`, bit for bit). The MP4
+//! of both arms side by side must decode (the `mp4` crate's reader, OpenH264's decoder) to the same frames.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -9,7 +10,7 @@ use std::path::PathBuf;
 use nalgebra::Vector3;
 use probeact_eval::benchmark::{run_arm, Arm, EpisodeSpec, PerceptionSource, RunConfig};
 use probeact_eval::cli::eval_cmd::{PolicyArgs, PolicyKind};
-use probeact_eval::cli::video::{animation, overlay, run, VideoArgs};
+use probeact_eval::cli::video::{animation, movie, overlay, run, sink, VideoArgs};
 use probeact_eval::episode::episode_seed;
 use probeact_eval::intervention::{from_config, InterventionConfig};
 use probeact_eval::policy::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
@@ -117,7 +118,8 @@ fn a_short_expert_episode_becomes_a_gif_of_the_benchmarks_own_episode() {
         Arm::Probeact,
         &run_config,
     );
-    let r = &s.record;
+    assert_eq!(s.records.len(), 1);
+    let r = &s.records[0];
     assert!(r.error.is_none(), "{:?}", r.error);
     assert_eq!((r.steps, r.seed, r.arm), (STEPS, plain.seed, Arm::Probeact));
     assert_eq!(r.events, plain.events);
@@ -138,4 +140,61 @@ fn every_kth_step_is_rendered_and_shown_k_times_as_long() {
     assert_eq!(s.frames, 4);
     // Frames differ: the arm moves and the strip's step counter changes.
     assert_ne!(gif.frames[0], gif.frames[1]);
+}
+
+#[test]
+fn both_arms_side_by_side_become_an_mp4_that_decodes_to_the_gifs_frames() {
+    let (gif_out, mp4_out) = (tmp("both.gif"), tmp("both.mp4"));
+    let both = |out: PathBuf| VideoArgs {
+        arm: "both".into(),
+        ..args(out, 1)
+    };
+    let g = run(&both(gif_out.clone())).unwrap();
+    let m = run(&both(mp4_out.clone())).unwrap();
+    let gif = animation::decode(&gif_out).unwrap();
+    let mp4 = movie::decode(&mp4_out).unwrap();
+    let _ = (
+        std::fs::remove_file(&gif_out),
+        std::fs::remove_file(&mp4_out),
+    );
+    let arms: Vec<Arm> = m.records.iter().map(|r| r.arm).collect();
+    assert_eq!(arms, vec![Arm::Baseline, Arm::Probeact]);
+    let strip = overlay::strip_height(1);
+    let (w, h) = (2 * 64 + sink::GAP, 64 + strip);
+    assert_eq!(m.size, (w, h));
+    assert_eq!((gif.width, gif.height), (w, h));
+    // The same episodes: the same number of frames and durations in both formats (H.264 pads to even sizes).
+    assert_eq!((mp4.width, mp4.height), (w + w % 2, h + h % 2));
+    let mut delays = vec![5u16; STEPS];
+    delays.push(200);
+    assert_eq!(gif.delays, delays);
+    assert_eq!(
+        mp4.durations,
+        delays.iter().map(|d| u32::from(*d)).collect::<Vec<_>>()
+    );
+    assert_eq!((g.frames, m.frames), (STEPS + 1, STEPS + 1));
+    // Each MP4 frame is the GIF's frame up to lossy coding (256 colours vs H.264 at ~0.8 bit a pixel).
+    for (k, (gf, mf)) in gif.frames.iter().zip(&mp4.frames).enumerate() {
+        let mut err = 0.0;
+        for y in 0..h {
+            for x in 0..w {
+                for c in 0..3 {
+                    err += f64::from(
+                        gf[(y * w + x) * 4 + c].abs_diff(mf[(y * mp4.width + x) * 3 + c]),
+                    );
+                }
+            }
+        }
+        let mae = err / (w * h * 3) as f64;
+        assert!(mae < 8.0, "frame {k}: mean abs difference {mae}");
+    }
+    // The end-effector dot (magenta) is drawn in both panels of the GIF's last frame.
+    let last = gif.frames.last().unwrap();
+    let magenta = |x0: usize, x1: usize| {
+        (0..64)
+            .flat_map(|y| (x0..x1).map(move |x| (y * w + x) * 4))
+            .filter(|i| last[*i..*i + 3] == overlay::EE[..])
+            .count()
+    };
+    assert!(magenta(0, 64) > 0 && magenta(64 + sink::GAP, w) > 0);
 }

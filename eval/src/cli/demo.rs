@@ -268,6 +268,8 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         actions_per_query: None,
         fast_render: false,
         trace: Some(args.out.join("traces")),
+        videos: None,
+        videos_of: super::video::episodes::Keep::Failures,
         quiet: false,
     })?;
     let md = report::run(&ReportArgs {
@@ -275,6 +277,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         out: args.out.clone(),
         table5: None,
         mixed_renderers: false,
+        videos: None,
     })?;
     Ok(md)
 }

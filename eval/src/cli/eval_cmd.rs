@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use super::progress;
+use super::video::episodes::EpisodeVideos;
 use clap::Args;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
@@ -150,6 +151,13 @@ pub struct EvalArgs {
     /// Also write a per-step trace of every episode and arm to `DIR/ep<id>-<arm>.jsonl`.
     #[arg(long)]
     pub trace: Option<PathBuf>,
+    /// Also film episodes as MP4 (H.264, the `video` overlays) to `DIR/ep<id>-<arm>.mp4` (renders a frame per
+    /// step: slow; see BENCHMARKS.md).
+    #[arg(long)]
+    pub videos: Option<PathBuf>,
+    /// Which episodes `--videos` keeps.
+    #[arg(long, value_enum, default_value = "failures", requires = "videos")]
+    pub videos_of: super::video::episodes::Keep,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -479,6 +487,18 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     if let Some(dir) = &args.trace {
         output::check_writable_dir(dir)?;
     }
+    let videos = args.videos.as_ref().map(|dir| EpisodeVideos {
+        dir: dir.clone(),
+        keep: args.videos_of,
+        preset: if args.fast_render {
+            Preset::Fast
+        } else {
+            Preset::Robosuite
+        },
+    });
+    if let Some(dir) = &args.videos {
+        output::check_writable_dir(dir)?;
+    }
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         output::check_writable_dir(dir)?;
     }
@@ -534,6 +554,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
                 &run_config,
                 args.fast_render,
                 args.trace.as_deref(),
+                videos.as_ref(),
             );
             rec.renderer = Some(renderer.clone());
             rec
@@ -637,6 +658,7 @@ impl Worker {
         run: &RunConfig,
         fast_render: bool,
         trace: Option<&Path>,
+        videos: Option<&EpisodeVideos>,
     ) -> EpisodeRecord {
         let spec = EpisodeSpec {
             id: ep.id,
@@ -672,6 +694,12 @@ impl Worker {
         match env {
             Ok(mut env) => {
                 let mut lines = Trace::default();
+                // A video that cannot be made is said on stderr; the episode's result stands.
+                let mut film = videos.and_then(|v| {
+                    v.film(&env, ep.id, arm)
+                        .map_err(|e| eprintln!("episode {} {arm:?}: no video: {e}", ep.id))
+                        .ok()
+                });
                 let mut rec = run_arm_observed(
                     &mut env,
                     self.policy.as_mut(),
@@ -679,12 +707,20 @@ impl Worker {
                     &spec,
                     arm,
                     run,
-                    &mut |_, v| {
+                    &mut |env, v| {
                         if trace.is_some() {
                             lines.push(v);
                         }
+                        if let Some(f) = film.as_mut() {
+                            f.observe(env, v);
+                        }
                     },
                 );
+                if let (Some(v), Some(f)) = (videos, film) {
+                    if let Err(e) = v.finish(f, &mut env, &rec) {
+                        eprintln!("episode {} {arm:?}: video not written: {e}", ep.id);
+                    }
+                }
                 let io_at = std::time::Instant::now();
                 if let Some(dir) = trace {
                     // A trace that cannot be written is said on stderr; the episode's result stands.

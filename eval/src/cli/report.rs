@@ -16,7 +16,7 @@ pub struct ReportArgs {
     /// Results files (JSONL of `probeact eval`), merged; a (manifest id, arm) found twice is an error.
     #[arg(long, required = true, num_args = 1..)]
     pub results: Vec<PathBuf>,
-    /// Directory for report.md, the CSVs and the plot (created if missing).
+    /// Directory for report.md, report.html, the CSVs and the plot (created if missing).
     #[arg(long)]
     pub out: PathBuf,
     /// Table 5's CSV from `train-probe --sweep`, included verbatim.
@@ -26,6 +26,10 @@ pub struct ReportArgs {
     /// machine); the report then says which episodes ran where.
     #[arg(long)]
     pub mixed_renderers: bool,
+    /// The folder of `eval --videos` (default: `OUT/videos` if it exists): report.html links the videos of the
+    /// rescued and broken episodes.
+    #[arg(long)]
+    pub videos: Option<PathBuf>,
 }
 
 /// Reads one results file's records without changing it (a report reads, it does not write into its inputs).
@@ -54,6 +58,7 @@ pub fn run(args: &ReportArgs) -> Result<String, EvalError> {
     let options = ReportOptions {
         table5: args.table5.clone(),
         notes: renderer_section(&records).unwrap_or_default(),
+        videos: args.videos.clone(),
         ..ReportOptions::default()
     };
     let summary = report_with(&records, &args.out, &options)?;
@@ -128,6 +133,7 @@ mod tests {
             out: dir.join("out"),
             table5: None,
             mixed_renderers: false,
+            videos: None,
         };
         let md = run(&args).unwrap();
         assert!(

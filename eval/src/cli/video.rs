@@ -1,4 +1,5 @@
-//! `probeact video`: one benchmark episode as an animated GIF of the agentview camera with the chain drawn in
+//! `probeact video`: one benchmark episode as an MP4 (H.264) or animated GIF of the agentview camera with the
+//! chain drawn in
 //! — tracks, the target, detections, zones, the simulator's true objects and the end effector, projected
 //! through the camera's pinhole model ([`camera`]) — and a text strip: step, phase, subtask, the last event,
 //! ‖a_cbf − a‖, the command and the zone count ([`overlay`] has the legend).
@@ -11,17 +12,21 @@
 //! nothing the policy sees; under a sensor-noise perturbation the frame is corrupted with the episode's noise
 //! model (its frame index counts video frames, so the pattern is not the policy's own).
 //!
-//! GIF only: MP4 needs an H.264 encoder (ffmpeg), which this machine does not have. A frame is shown
-//! `every × 5` hundredths of a second (real time at 20 Hz control); the last frame (the final state, with the
-//! outcome in the strip) is held for 2 s.
+//! The output's extension picks the format ([`sink::Format`]): `.mp4` is H.264 from Cisco's OpenH264 built from
+//! source ([`movie`]), `.gif` the 256-colour GIF ([`animation`]). `--arm both` runs the baseline and then the
+//! ProbeAct arm of the same episode and shows them side by side in one video ([`sink::side_by_side`]). A frame
+//! is shown `every × 5` hundredths of a second (real time at 20 Hz control); the last frame (the final state,
+//! with the outcome in the strip) is held for 2 s.
 //!
 //! ```sh
-//! probeact video --suite libero_spatial --task 0 --init 15 --out ep.gif        # shipped BcPolicy and probe
-//! probeact video --policy expert --expert-grasp-offset 0.06,0,0 --task 0 --init 15 --out phantom.gif
+//! probeact video --suite libero_spatial --task 0 --init 15 --out ep.mp4        # shipped BcPolicy and probe
+//! probeact video --policy expert --expert-grasp-offset 0.06,0,0 --task 0 --init 15 --arm both --out phantom.mp4
 //! probeact video --manifest demo-out/manifest.json --episode 1 --arm baseline --out ep1-base.gif
 //! ```
 //!
-//! ## Measured (2026-12-13, this 2-core Intel Xeon Processor, release build, load average 8–10 from other jobs)
+//! MP4 against GIF here: BENCHMARKS.md (`video` section).
+//!
+//! ## Measured for the GIF (2026-12-13, this 2-core Intel Xeon Processor, release build, load average 8–10)
 //!
 //! The scripted expert with the phantom-grasp fault on libero_spatial task 0, init 15, ProbeAct arm, 450
 //! steps, every step filmed at 256² (GIF 256×285, 451 frames, 18 MB):
@@ -42,10 +47,13 @@
 
 pub mod animation;
 pub mod camera;
+pub mod episodes;
 mod film;
+pub mod movie;
 pub mod overlay;
 pub mod quantize;
 mod setup;
+pub mod sink;
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -54,18 +62,16 @@ use clap::Args;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Orientation, Preset};
 
-use self::animation::GifWriter;
-use self::film::Film;
-use self::overlay::Marks;
 use self::setup::{cfg, target};
+use self::sink::{Format, Sink};
 use super::demo::{shipped, SHIPPED_PROBE_FILE, SHIPPED_WEIGHTS_FILE};
 use super::eval_cmd::{arms, resolve_probe_layer, PolicyArgs, PolicyKind};
-use crate::benchmark::{run_arm_observed, EpisodeRecord, PerceptionSource, RunConfig};
+use crate::benchmark::{run_arm_observed, Arm, EpisodeRecord, PerceptionSource, RunConfig};
 use crate::episode::episode_seed;
 use crate::error::EvalError;
 use crate::intervention::{from_config, InterventionConfig};
 
-pub use self::film::compose;
+pub use self::film::{compose, Film};
 
 /// The camera the video shows.
 pub const CAMERA: &str = "agentview";
@@ -114,13 +120,14 @@ pub struct VideoArgs {
     /// Manifest episode id.
     #[arg(long, requires = "manifest")]
     pub episode: Option<usize>,
-    /// The arm: `probeact` (the chain's actions executed) or `baseline` (the chain watches).
+    /// The arm: `probeact` (the chain's actions executed), `baseline` (the chain watches), or `both` (baseline
+    /// left, ProbeAct right, in one video).
     #[arg(long, default_value = "probeact")]
     pub arm: String,
-    /// Output GIF.
+    /// Output video: `.mp4` (H.264) or `.gif`.
     #[arg(long)]
     pub out: PathBuf,
-    /// Image size, pixels (square; 1..=480).
+    /// Image size, pixels (square; 1..=480, 16..=480 for MP4).
     #[arg(long, default_value_t = 256)]
     pub size: u32,
     /// Render every k-th control step (the last state is always shown).
@@ -149,31 +156,46 @@ pub struct VideoArgs {
 /// What a run did.
 #[derive(Debug, Clone)]
 pub struct VideoSummary {
-    /// The episode's benchmark record.
-    pub record: EpisodeRecord,
+    /// The episode's benchmark records, one per arm filmed (baseline first with `--arm both`).
+    pub records: Vec<EpisodeRecord>,
     /// Frames written.
     pub frames: usize,
-    /// GIF width and height, pixels (the image plus the text strip).
+    /// Video width and height, pixels (the image plus the text strip; two panels side by side with `both`).
     pub size: (usize, usize),
     /// Time spent rendering the frames (MuJoCo, software GL here).
     pub render: Duration,
     /// Time spent drawing the marks and the strip.
     pub draw: Duration,
-    /// Time spent quantising and encoding them.
+    /// Time spent encoding them (GIF: quantising too; side by side: composing the pairs too).
     pub encode: Duration,
+    /// The part of render + draw + encode spent inside the episodes (all of it but a side-by-side's encoding).
+    pub in_episode: Duration,
     /// Wall time of the whole command.
     pub wall: Duration,
 }
 
-/// Runs the command: writes the GIF and returns the episode's record and the timings.
+/// Runs the command: writes the video and returns the episode's records and the timings.
 pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     let t0 = Instant::now();
     if args.every == 0 {
         return Err(cfg("--every", "must be at least 1"));
     }
-    let arm = match arms(std::slice::from_ref(&args.arm))?.as_slice() {
-        [a] => *a,
-        _ => return Err(cfg("--arm", "one arm: baseline or probeact")),
+    let format = Format::of_path(&args.out, "--out")?;
+    let size = args.size as usize;
+    let smallest = if format == Format::Mp4 { 16 } else { 1 };
+    if !(smallest..=480).contains(&size) {
+        return Err(cfg(
+            "--size",
+            format!("{size} not in {smallest}..=480 for {}", args.out.display()),
+        ));
+    }
+    let filmed = if args.arm == "both" {
+        vec![Arm::Baseline, Arm::Probeact]
+    } else {
+        match arms(std::slice::from_ref(&args.arm))?.as_slice() {
+            [a] => vec![*a],
+            _ => return Err(cfg("--arm", "one arm: baseline, probeact or both")),
+        }
     };
     let expert = args.policy.policy == PolicyKind::Expert;
     // The shipped files are found at run time (as `demo` finds them), never at a path compiled in.
@@ -224,36 +246,11 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         Preset::Robosuite
     };
     let paths = DataPaths::from_env();
-    let mut env = Env::with_perturbation(
-        &paths,
-        target.suite,
-        &target.task,
-        EnvConfig::default(),
-        &target.perturbation,
-    )?;
-    if args.manifest.is_none() {
-        target.spec.seed = args
-            .seed
-            .unwrap_or_else(|| episode_seed(7, env.task.index, args.init));
-    }
-    if let Some(size) = policy_size {
-        env.enable_cameras(CameraConfig {
-            size,
-            preset,
-            ..CameraConfig::default()
-        })?;
-    }
     let orientation = if args.mirrored {
         Orientation::OpenVlaOft
     } else {
         Orientation::Upright
     };
-    let cameras = env.cameras(CameraConfig {
-        size: args.size,
-        orientation,
-        preset,
-    })?;
-    let size = args.size as usize;
     let strip = overlay::strip_height(overlay::font_scale(size));
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
@@ -261,8 +258,6 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
             source,
         })?;
     }
-    let gif = GifWriter::create(&args.out, size, size + strip, STEP_CS, args.quant_speed)?
-        .with_reserved(&overlay::COLOURS);
     let max_steps = args.max_steps.or(expert.then_some(450));
     let run = RunConfig {
         max_steps,
@@ -277,63 +272,97 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         } else {
             PerceptionSource::Probe
         },
-        privileged_flush_target: true,
+        // The ρ_clear flush target as in `eval` (RunConfig's default).
+        ..RunConfig::default()
     };
-    let mut film = Film {
-        cameras,
-        size,
-        orientation,
-        gif,
-        every: args.every,
-        last_event: None,
-        last: None,
-        error: None,
-        render: Duration::ZERO,
-        draw: Duration::ZERO,
-        encode: Duration::ZERO,
+    let file_sink = |width: usize| {
+        Sink::create(
+            format,
+            &args.out,
+            width,
+            size + strip,
+            STEP_CS,
+            args.quant_speed,
+        )
     };
-    let bar = super::progress(
-        max_steps.unwrap_or_else(|| target.suite.max_steps()),
-        "steps",
-        args.quiet,
-    );
-    let record = run_arm_observed(
-        &mut env,
-        pol.as_mut(),
-        &mut chain,
-        &target.spec,
-        arm,
-        &run,
-        &mut |env, v| {
-            film.observe(env, v);
-            bar.inc(1);
-        },
-    );
-    bar.finish_and_clear();
-    if let Some(e) = film.error.take() {
-        return Err(e);
-    }
-    if let Some(last) = film.last.take() {
-        let outcome = match (&record.error, record.success) {
-            (Some(_), _) => "ERROR",
-            (None, true) => "SUCCESS",
-            (None, false) => "FAIL",
+    let (mut records, mut kept) = (Vec::new(), Vec::new());
+    let (mut render, mut draw, mut encode) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
+    let mut in_episode = Duration::ZERO;
+    for &arm in &filmed {
+        // A fresh scene per arm, as `eval` builds one per episode and arm.
+        let mut env = Env::with_perturbation(
+            &paths,
+            target.suite,
+            &target.task,
+            EnvConfig::default(),
+            &target.perturbation,
+        )?;
+        if args.manifest.is_none() {
+            target.spec.seed = args
+                .seed
+                .unwrap_or_else(|| episode_seed(7, env.task.index, args.init));
+        }
+        if let Some(size) = policy_size {
+            env.enable_cameras(CameraConfig {
+                size,
+                preset,
+                ..CameraConfig::default()
+            })?;
+        }
+        let sink = if filmed.len() > 1 {
+            Sink::Memory(Vec::new())
+        } else {
+            file_sink(size)?
         };
-        let marks = Marks {
-            record: &last.record,
-            truth: &last.truth,
-            ee: Some(last.ee),
-        };
-        film.frame(&mut env, record.steps, &marks, Some(outcome), HOLD_CS)?;
+        let mut film = Film::new(&env, size, orientation, preset, args.every, sink)?;
+        let bar = super::progress(
+            max_steps.unwrap_or_else(|| target.suite.max_steps()),
+            "steps",
+            args.quiet,
+        );
+        let record = run_arm_observed(
+            &mut env,
+            pol.as_mut(),
+            &mut chain,
+            &target.spec,
+            arm,
+            &run,
+            &mut |env, v| {
+                film.observe(env, v);
+                bar.inc(1);
+            },
+        );
+        bar.finish_and_clear();
+        film.end(&mut env, &record)?;
+        (render, draw, encode) = (render + film.render, draw + film.draw, encode + film.encode);
+        in_episode += film.render + film.draw + film.encode;
+        kept.push(film.into_sink());
+        records.push(record);
     }
-    let frames = film.gif.finish()?;
+    let (frames, width) = match kept.as_mut_slice() {
+        [Sink::Memory(left), Sink::Memory(right)] => {
+            let t = Instant::now();
+            let mut out = file_sink(2 * size + sink::GAP)?;
+            sink::side_by_side(left, right, ["BASELINE", "PROBEACT"], &mut out)?;
+            let n = out.finish()?;
+            encode += t.elapsed();
+            (n, 2 * size + sink::GAP)
+        }
+        _ => {
+            let t = Instant::now();
+            let n = kept.pop().map_or(Ok(0), Sink::finish)?;
+            encode += t.elapsed();
+            (n, size)
+        }
+    };
     let summary = VideoSummary {
-        record,
+        records,
         frames,
-        size: (size, size + strip),
-        render: film.render,
-        draw: film.draw,
-        encode: film.encode,
+        size: (width, size + strip),
+        render,
+        draw,
+        encode,
+        in_episode,
         wall: t0.elapsed(),
     };
     print!("{}", report(&summary, &args.out));
@@ -343,39 +372,47 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
 /// The lines printed at the end.
 #[must_use]
 pub fn report(s: &VideoSummary, out: &Path) -> String {
-    let r = &s.record;
     let mut t = format!(
-        "{} frames ({}×{}) -> {}\n{} {} init {} seed {} ({}), {} arm: {} in {} steps, {} events, {} zones{}\n",
+        "{} frames ({}×{}) -> {}\n",
         s.frames,
         s.size.0,
         s.size.1,
-        out.display(),
-        r.suite,
-        r.task,
-        r.init,
-        r.seed,
-        r.category,
-        r.arm.name(),
-        if r.success { "success" } else { "failure" },
-        r.steps,
-        r.events.len(),
-        r.intervention.zones_added,
-        r.error.as_ref().map(|e| format!(" (error: {e})")).unwrap_or_default(),
+        out.display()
     );
-    if !r.events.is_empty() {
-        let ev: Vec<String> = r
-            .events
-            .iter()
-            .map(|(step, e)| format!("{step} {}", overlay::variant_name(e).to_lowercase()))
-            .collect();
-        t += &format!("events: {}\n", ev.join(", "));
+    for r in &s.records {
+        t += &format!(
+            "{} {} init {} seed {} ({}), {} arm: {} in {} steps, {} events, {} zones{}\n",
+            r.suite,
+            r.task,
+            r.init,
+            r.seed,
+            r.category,
+            r.arm.name(),
+            if r.success { "success" } else { "failure" },
+            r.steps,
+            r.events.len(),
+            r.intervention.zones_added,
+            r.error
+                .as_ref()
+                .map(|e| format!(" (error: {e})"))
+                .unwrap_or_default(),
+        );
+        if !r.events.is_empty() {
+            let ev: Vec<String> = r
+                .events
+                .iter()
+                .map(|(step, e)| format!("{step} {}", overlay::variant_name(e).to_lowercase()))
+                .collect();
+            t += &format!("  events: {}\n", ev.join(", "));
+        }
     }
     let per = |d: Duration| d.as_secs_f64() * 1e3 / s.frames.max(1) as f64;
     let frames = s.render + s.draw + s.encode;
+    let episodes: f64 = s.records.iter().map(|r| r.wall_s).sum();
     t += &format!(
-        "wall {:.1} s: episode {:.1} s without the frames; frames {:.1} ms each ({:.1} rendering, {:.1} drawing, {:.1} encoding)\n",
+        "wall {:.1} s: episodes {:.1} s without the frames; frames {:.1} ms each ({:.1} rendering, {:.1} drawing, {:.1} encoding)\n",
         s.wall.as_secs_f64(),
-        (r.wall_s - frames.as_secs_f64()).max(0.0),
+        (episodes - s.in_episode.as_secs_f64()).max(0.0),
         per(frames),
         per(s.render),
         per(s.draw),

@@ -9,19 +9,24 @@
 //! | [`attribution`] | the link of the chain every ProbeAct failure is attributed to |
 //! | [`table`] | [`Table`]: one set of cells as Markdown and CSV |
 //! | [`plot`], [`font`] | the PNG success plot |
+//! | [`svg`], [`html`] | `report.html`: the same tables, SVG plots (plotters), links to the videos |
 //!
-//! [`report`] writes `report.md`, one CSV per table, `success.png`, and (given) Table 5 from
+//! [`report`] writes `report.md`, `report.html`, one CSV per table, `success.png`, and (given) Table 5 from
 //! `train-probe --sweep` copied verbatim, and returns the Markdown.
 
 pub mod attribution;
 pub mod chain;
 pub mod font;
+pub mod html;
 pub mod pairing;
 pub mod plot;
 pub mod stats;
 pub mod success;
+pub mod svg;
 pub mod table;
 
+#[cfg(test)]
+mod html_tests;
 #[cfg(test)]
 mod prop_tests;
 #[cfg(test)]
@@ -45,6 +50,9 @@ pub struct ReportOptions {
     pub table5: Option<PathBuf>,
     /// Markdown placed after the header (e.g. which episodes ran on which renderer).
     pub notes: String,
+    /// The folder of `eval --videos` (default: `videos/` in the output folder, if there): `report.html` links
+    /// the videos of rescued and broken episodes.
+    pub videos: Option<PathBuf>,
 }
 
 /// What [`report`] produced.
@@ -141,9 +149,11 @@ pub fn report_with(
         (Arm::Probeact, arm(Arm::Probeact)),
     ];
     let counts = success::category_counts(&paired);
+    let levels = success::level_counts(&paired);
     let (attr, attr_eps) = attribution::attribution_tables(&paired, &options.attribution);
     let tables = [
         success::table1(&paired, &counts),
+        success::level_table(&levels),
         chain::table3(arm(Arm::Baseline)),
         success::table4(&paired),
         chain::detection_table(&arms),
@@ -197,6 +207,72 @@ pub fn report_with(
     let png = out_dir.join("success.png");
     plot::write_png(&plot::success_plot(&counts), &png)?;
     files.push(png);
+    let videos_dir = options
+        .videos
+        .clone()
+        .or_else(|| Some(out_dir.join("videos")).filter(|d| d.is_dir()));
+    let changed = paired
+        .pairs
+        .iter()
+        .filter(|p| p.rescued() || p.broken())
+        .map(|p| {
+            let r = p.probeact;
+            html::Changed {
+                id: r.id,
+                outcome: if p.rescued() { "rescued" } else { "broken" },
+                what: format!(
+                    "{} {} init {}, {} level {}",
+                    r.suite, r.task, r.init, r.category, r.level
+                ),
+                videos: videos_dir
+                    .as_deref()
+                    .map(|d| html::videos_of(d, r.id, out_dir))
+                    .unwrap_or_default(),
+            }
+        })
+        .collect();
+    let attribution_rows: Vec<(String, usize, usize)> = tables
+        .iter()
+        .find(|t| t.name == "attribution")
+        .map(|t| {
+            t.rows
+                .iter()
+                .map(|r| {
+                    let n = |i: usize| r.get(i).and_then(|c| c.parse().ok()).unwrap_or(0);
+                    (r[0].clone(), n(1), n(3))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    let page = html::Page {
+        header: &header(records, paired.pairs.len()),
+        notes: &options.notes,
+        tables: &tables,
+        plots: vec![
+            (
+                "table1",
+                svg::rate_plot("Success per category, 95 % Wilson CI", &counts)?,
+            ),
+            (
+                "levels",
+                svg::rate_plot("Success per perturbation level, 95 % Wilson CI", &levels)?,
+            ),
+            ("attribution", svg::attribution_plot(&attribution_rows)?),
+        ],
+        changed,
+        videos_dir,
+        table5: match &options.table5 {
+            Some(src) => Some((
+                src.display().to_string(),
+                std::fs::read_to_string(src).map_err(|source| EvalError::Io {
+                    path: src.clone(),
+                    source,
+                })?,
+            )),
+            None => None,
+        },
+    };
+    write(out_dir.join("report.html"), &html::page(&page), &mut files)?;
     write(out_dir.join("report.md"), &md, &mut files)?;
     Ok(ReportSummary {
         markdown: md,

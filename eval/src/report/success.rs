@@ -58,6 +58,57 @@ pub fn category_counts(paired: &Paired<'_>) -> Vec<CategoryCounts> {
     out
 }
 
+/// Per-level counts (`level 1`, `level 2`, ...; levels from the manifest), the total last.
+#[must_use]
+pub fn level_counts(paired: &Paired<'_>) -> Vec<CategoryCounts> {
+    let mut by_level: BTreeMap<u8, Vec<&Pair<'_>>> = BTreeMap::new();
+    for p in &paired.pairs {
+        by_level.entry(p.baseline.level).or_default().push(p);
+    }
+    let mut out: Vec<CategoryCounts> = by_level
+        .iter()
+        .map(|(l, v)| CategoryCounts::of(&format!("level {l}"), v))
+        .collect();
+    let all: Vec<&Pair<'_>> = paired.pairs.iter().collect();
+    out.push(CategoryCounts::of("total", &all));
+    out
+}
+
+/// Success per perturbation level (paired), as Table 1 without the exclusions.
+#[must_use]
+pub fn level_table(counts: &[CategoryCounts]) -> Table {
+    let mut t = Table::new(
+        "levels",
+        "Success per perturbation level, baseline vs ProbeAct (paired)",
+        &[
+            "level",
+            "n",
+            "baseline % [95% CI]",
+            "probeact % [95% CI]",
+            "Δ pp",
+            "rescued",
+            "broken",
+            "McNemar p",
+        ],
+    );
+    for c in counts {
+        let diff = (c.n > 0).then(|| 100.0 * (c.probeact as f64 - c.baseline as f64) / c.n as f64);
+        t.row(vec![
+            c.category.clone(),
+            c.n.to_string(),
+            rate_ci(c.baseline, c.n),
+            rate_ci(c.probeact, c.n),
+            opt(diff, 1),
+            c.rescued.to_string(),
+            c.broken.to_string(),
+            format!("{:.4}", mcnemar_exact(c.rescued, c.broken)),
+        ]);
+    }
+    t.note("Levels as the manifest assigns them (1 = mildest); nominal episodes are level 1. Same pairs, intervals \
+            and test as Table 1.");
+    t
+}
+
 fn rate_ci(k: usize, n: usize) -> String {
     match wilson(k, n) {
         Some((l, h)) => format!("{} [{}, {}]", pct(k as f64 / n as f64), pct(l), pct(h)),

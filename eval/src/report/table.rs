@@ -64,6 +64,42 @@ impl Table {
         out
     }
 
+    /// The HTML section (`report.html`): heading, table (or "(none)") and notes, every cell escaped.
+    #[must_use]
+    pub fn to_html(&self) -> String {
+        let mut out = format!(
+            "<section id=\"{}\">\n<h3>{}</h3>\n",
+            self.name,
+            escape(&self.title)
+        );
+        if self.rows.is_empty() {
+            out.push_str("<p>(none)</p>\n");
+        } else {
+            out.push_str("<table>\n<thead><tr>");
+            for h in &self.headers {
+                out.push_str(&format!("<th>{}</th>", escape(h)));
+            }
+            out.push_str("</tr></thead>\n<tbody>\n");
+            for r in &self.rows {
+                out.push_str("<tr>");
+                for c in r {
+                    out.push_str(&format!("<td>{}</td>", escape(c)));
+                }
+                out.push_str("</tr>\n");
+            }
+            out.push_str("</tbody>\n</table>\n");
+        }
+        if !self.notes.is_empty() {
+            out.push_str("<ul class=\"notes\">\n");
+            for n in &self.notes {
+                out.push_str(&format!("<li>{}</li>\n", escape(n)));
+            }
+            out.push_str("</ul>\n");
+        }
+        out.push_str("</section>\n");
+        out
+    }
+
     /// RFC 4180 CSV of the header and rows (notes are Markdown only).
     #[must_use]
     pub fn to_csv(&self) -> String {
@@ -84,6 +120,22 @@ impl Table {
         }
         out
     }
+}
+
+/// `s` with `&`, `<`, `>` and `"` escaped for HTML text and attribute values.
+#[must_use]
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for ch in s.chars() {
+        match ch {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c => out.push(c),
+        }
+    }
+    out
 }
 
 /// A fraction as a percentage with one decimal (`0.4567` → `45.7`).
@@ -115,6 +167,13 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("- rests on 2 rows"));
+        let html = t.to_html();
+        assert!(
+            html.contains("<tr><td>p|q</td><td>say &quot;hi&quot;</td></tr>"),
+            "{html}"
+        );
+        assert!(html.contains("<li>rests on 2 rows</li>"));
+        assert_eq!(escape("a<b & \"c\">"), "a&lt;b &amp; &quot;c&quot;&gt;");
         assert!(Table::new("e", "E", &["a"])
             .to_markdown()
             .contains("(none)"));

@@ -77,7 +77,7 @@ fn p() -> Point3<f64> {
 /// - camera 0..6: B S S F F F F, P S F S S S F → b = 3 (ids 2, 3, 4), c = 1 (id 1).
 /// - robot 6..11: B all F, P all S → b = 5, c = 0; id 11 P errored; id 12 B only (unpaired).
 /// - nominal 20..27: B all F but 26, P all F, each P failure built for one attribution link → b = 0, c = 1.
-fn benchmark() -> Vec<EpisodeRecord> {
+pub(super) fn benchmark() -> Vec<EpisodeRecord> {
     use Arm::{Baseline as B, Probeact as P};
     let mut v = Vec::new();
     for (id, (b, p)) in [

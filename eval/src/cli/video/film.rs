@@ -1,14 +1,15 @@
-//! The frames: render the agentview camera, draw the chain's state on it, encode.
+//! The frames: render the agentview camera, draw the chain's state on it, hand them to a [`Sink`]. The observer
+//! of one episode ([`Film`]) is shared by `video` and `eval --videos`.
 
 use std::time::{Duration, Instant};
 
-use probeact_sim_libero::{Env, Orientation, RgbImage};
+use probeact_sim_libero::{CameraConfig, Env, Orientation, Preset, RgbImage};
 
-use super::animation::GifWriter;
 use super::camera::Pinhole;
 use super::overlay::{self, Marks};
-use super::{CAMERA, STEP_CS};
-use crate::benchmark::StepView;
+use super::sink::Sink;
+use super::{CAMERA, HOLD_CS, STEP_CS};
+use crate::benchmark::{EpisodeRecord, StepView};
 use crate::error::EvalError;
 use crate::intervention::StepRecord;
 
@@ -23,31 +24,103 @@ pub fn compose(scene: &RgbImage, cam: &Pinhole, marks: &Marks<'_>, lines: &[Stri
 }
 
 /// The latest step, kept for the final frame (the observer does not know which step is the last).
-pub(super) struct LastStep {
-    pub(super) record: StepRecord,
-    pub(super) truth: Vec<[f64; 3]>,
-    pub(super) ee: [f64; 3],
+struct LastStep {
+    record: StepRecord,
+    truth: Vec<[f64; 3]>,
+    ee: [f64; 3],
 }
 
 /// The frame pipeline of one episode (the observer's state).
-pub(super) struct Film {
-    pub(super) cameras: probeact_sim_libero::Cameras,
-    pub(super) size: usize,
-    pub(super) orientation: Orientation,
-    pub(super) gif: GifWriter,
-    pub(super) every: usize,
-    pub(super) last_event: Option<(usize, String)>,
-    pub(super) last: Option<LastStep>,
+pub struct Film {
+    cameras: probeact_sim_libero::Cameras,
+    size: usize,
+    orientation: Orientation,
+    pub(super) sink: Sink,
+    every: usize,
+    last_event: Option<(usize, String)>,
+    last: Option<LastStep>,
     pub(super) error: Option<EvalError>,
     pub(super) render: Duration,
     pub(super) draw: Duration,
     pub(super) encode: Duration,
 }
 
+impl std::fmt::Debug for Film {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Film")
+            .field("size", &self.size)
+            .field("frames", &self.sink.frames())
+            .finish_non_exhaustive()
+    }
+}
+
 impl Film {
+    /// Films `env`'s agentview at `size`² (its own cameras: the policy's are untouched) into `sink`, every
+    /// `every`-th control step.
+    ///
+    /// # Errors
+    /// As `Env::cameras`.
+    pub fn new(
+        env: &Env,
+        size: usize,
+        orientation: Orientation,
+        preset: Preset,
+        every: usize,
+        sink: Sink,
+    ) -> Result<Self, EvalError> {
+        let cameras = env.cameras(CameraConfig {
+            size: u32::try_from(size).unwrap_or(u32::MAX),
+            orientation,
+            preset,
+        })?;
+        Ok(Self {
+            cameras,
+            size,
+            orientation,
+            sink,
+            every: every.max(1),
+            last_event: None,
+            last: None,
+            error: None,
+            render: Duration::ZERO,
+            draw: Duration::ZERO,
+            encode: Duration::ZERO,
+        })
+    }
+
+    /// After the episode: the final state with the outcome in the strip, held 2 s.
+    ///
+    /// # Errors
+    /// The first error a frame met, or the last frame's.
+    pub fn end(&mut self, env: &mut Env, record: &EpisodeRecord) -> Result<(), EvalError> {
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        if let Some(last) = self.last.take() {
+            let outcome = match (&record.error, record.success) {
+                (Some(_), _) => "ERROR",
+                (None, true) => "SUCCESS",
+                (None, false) => "FAIL",
+            };
+            let marks = Marks {
+                record: &last.record,
+                truth: &last.truth,
+                ee: Some(last.ee),
+            };
+            self.frame(env, record.steps, &marks, Some(outcome), HOLD_CS)?;
+        }
+        Ok(())
+    }
+
+    /// The frames' destination, to finish or discard.
+    #[must_use]
+    pub fn into_sink(self) -> Sink {
+        self.sink
+    }
+
     /// Renders, draws and encodes one frame of the current scene. (`Env::render` draws both policy cameras,
     /// the hand camera unused here: sim-libero has no public one-camera render.)
-    pub(super) fn frame(
+    fn frame(
         &mut self,
         env: &mut Env,
         step: usize,
@@ -59,7 +132,7 @@ impl Film {
         let shot = env.render(&mut self.cameras)?.agentview;
         let shot = env
             .perturbation()
-            .agentview_image(shot, self.gif.frames() as u64)?;
+            .agentview_image(shot, self.sink.frames() as u64)?;
         self.render += t.elapsed();
         let t = Instant::now();
         let cam = Pinhole::of_camera(env.data(), CAMERA, self.size, self.size, self.orientation)?;
@@ -67,13 +140,13 @@ impl Film {
         let img = compose(&shot, &cam, marks, &lines);
         self.draw += t.elapsed();
         let t = Instant::now();
-        self.gif.push_delayed(&img, delay)?;
+        self.sink.push(&img, delay)?;
         self.encode += t.elapsed();
         Ok(())
     }
 
     /// The observer of `run_arm_observed`: every step updates the strip's state, every k-th is filmed.
-    pub(super) fn observe(&mut self, env: &mut Env, v: &StepView<'_>) {
+    pub fn observe(&mut self, env: &mut Env, v: &StepView<'_>) {
         let Some(record) = v.record else {
             return;
         };

@@ -158,8 +158,19 @@ fn the_episode_comes_from_flags_json_a_file_or_a_manifest() {
 fn bad_options_are_errors_before_anything_runs() {
     let e = run(&args(&["--every", "0"]).unwrap()).unwrap_err();
     assert!(e.to_string().contains("--every"), "{e}");
-    let e = run(&args(&["--arm", "both"]).unwrap()).unwrap_err();
+    let e = run(&args(&["--arm", "neither"]).unwrap()).unwrap_err();
     assert!(e.to_string().contains("--arm"), "{e}");
+    let out = |name: &str, extra: &[&str]| VideoArgs {
+        out: name.into(),
+        ..args(extra).unwrap()
+    };
+    let e = run(&out("x.avi", &[])).unwrap_err();
+    assert!(
+        e.to_string().contains("--out") && e.to_string().contains(".mp4"),
+        "{e}"
+    );
+    let e = run(&out("x.mp4", &["--size", "8"])).unwrap_err();
+    assert!(e.to_string().contains("--size"), "{e}");
     let e = run(&args(&[
         "--policy",
         "bc",
