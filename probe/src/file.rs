@@ -288,9 +288,9 @@ impl TrainedProbe {
 }
 
 /// Puts `path` into an error from loading it: errors that already name it pass through; a Shape or NonFinite
-/// gets the path before the tensor's name; anything else becomes a Format error of the file.
-#[cfg(feature = "torch")]
-fn in_file(path: &Path, e: ProbeError) -> ProbeError {
+/// gets the path before the tensor's name; anything else becomes a Format error of the file. `TrainedProbe`
+/// and `PortableProbe` both load through it.
+pub(crate) fn in_file(path: &Path, e: ProbeError) -> ProbeError {
     let named = |what: String| format!("{}: {what}", path.display());
     match e {
         ProbeError::Format { .. } | ProbeError::Io { .. } => e,

@@ -18,7 +18,7 @@ use safetensors::tensor::{Dtype, SafeTensors};
 
 use crate::config::ProbeConfig;
 use crate::error::{check_finite, ProbeError};
-use crate::file::{ProbeFileHeader, PROBE_FORMAT, PROBE_VERSION};
+use crate::file::{in_file, ProbeFileHeader, PROBE_FORMAT, PROBE_VERSION};
 use crate::hidden::HiddenState;
 use crate::model::{Detection, Probe, TargetScaling};
 
@@ -85,7 +85,7 @@ impl PortableProbe {
     /// # Errors
     /// As [`load`](Self::load), without the I/O error.
     pub fn from_bytes(bytes: &[u8], origin: &Path) -> Result<Self, ProbeError> {
-        Self::parse(bytes, origin).map_err(|e| named(origin, e))
+        Self::parse(bytes, origin).map_err(|e| in_file(origin, e))
     }
 
     fn parse(bytes: &[u8], path: &Path) -> Result<Self, ProbeError> {
@@ -309,31 +309,6 @@ fn layer_norm_relu(h: &mut [f32], weight: &[f32], bias: &[f32]) {
 
 fn sigmoid(x: f32) -> f32 {
     1.0 / (1.0 + (-x).exp())
-}
-
-/// The file's path in front of a Shape, NonFinite or Config error (Format and Io errors name it already).
-fn named(path: &Path, e: ProbeError) -> ProbeError {
-    let named = |what: String| format!("{}: {what}", path.display());
-    match e {
-        ProbeError::Format { .. } | ProbeError::Io { .. } => e,
-        ProbeError::Shape {
-            what,
-            expected,
-            got,
-        } => ProbeError::Shape {
-            what: named(what),
-            expected,
-            got,
-        },
-        ProbeError::NonFinite { what, index } => ProbeError::NonFinite {
-            what: named(what),
-            index,
-        },
-        ProbeError::Config { field, reason } => {
-            ProbeError::format(path, format!("header config `{field}`: {reason}"))
-        }
-        other => ProbeError::format(path, other.to_string()),
-    }
 }
 
 #[cfg(test)]
