@@ -163,28 +163,7 @@ impl TrainedProbe {
     fn load_unnamed(path: &Path, device: Device) -> Result<Self, ProbeError> {
         let bytes = std::fs::read(path).map_err(|e| ProbeError::io(path, e))?;
         let bad = |reason: String| ProbeError::format(path, reason);
-        let (_, metadata) = SafeTensors::read_metadata(&bytes)
-            .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
-        let json = metadata
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get(META_KEY))
-            .ok_or_else(|| bad(format!("no `{META_KEY}` header: not a probe file")))?;
-        let header: ProbeFileHeader =
-            serde_json::from_str(json).map_err(|e| bad(format!("probe header: {e}")))?;
-        if header.format != PROBE_FORMAT || header.version != PROBE_VERSION {
-            return Err(bad(format!(
-                "format {} version {} (this build reads {PROBE_FORMAT} version {PROBE_VERSION})",
-                header.format, header.version
-            )));
-        }
-        header.config.validate()?;
-        if header.pca_dim != header.config.pca.n_components || header.feature_dim == 0 {
-            return Err(bad(format!(
-                "pca_dim {} vs config {}",
-                header.pca_dim, header.config.pca.n_components
-            )));
-        }
+        let header = checked_header(&bytes, path)?;
         let st = SafeTensors::deserialize(&bytes)
             .map_err(|e| bad(format!("corrupt safetensors: {e}")))?;
         let get = |name: &str, dtype: Dtype, shape: &[usize]| -> Result<&[u8], ProbeError> {
@@ -285,6 +264,36 @@ impl TrainedProbe {
         }
         TrainedProbe::from_parts(header.config, pca, input_scale, target, mlp)
     }
+}
+
+/// The header of a probe file's bytes, checked: a safetensors file with the `probeact_probe` header, this
+/// format and version, a valid config, PCA widths that agree. `TrainedProbe::load` and `PortableProbe` both
+/// start here.
+pub(crate) fn checked_header(bytes: &[u8], path: &Path) -> Result<ProbeFileHeader, ProbeError> {
+    let bad = |reason: String| ProbeError::format(path, reason);
+    let (_, metadata) = safetensors::tensor::SafeTensors::read_metadata(bytes)
+        .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
+    let json = metadata
+        .metadata()
+        .as_ref()
+        .and_then(|m| m.get(META_KEY))
+        .ok_or_else(|| bad(format!("no `{META_KEY}` header: not a probe file")))?;
+    let header: ProbeFileHeader =
+        serde_json::from_str(json).map_err(|e| bad(format!("probe header: {e}")))?;
+    if header.format != PROBE_FORMAT || header.version != PROBE_VERSION {
+        return Err(bad(format!(
+            "format {} version {} (this build reads {PROBE_FORMAT} version {PROBE_VERSION})",
+            header.format, header.version
+        )));
+    }
+    header.config.validate()?;
+    if header.pca_dim != header.config.pca.n_components || header.feature_dim == 0 {
+        return Err(bad(format!(
+            "pca_dim {} vs config {}",
+            header.pca_dim, header.config.pca.n_components
+        )));
+    }
+    Ok(header)
 }
 
 /// Puts `path` into an error from loading it: errors that already name it pass through; a Shape or NonFinite

@@ -18,11 +18,10 @@ use safetensors::tensor::{Dtype, SafeTensors};
 
 use crate::config::ProbeConfig;
 use crate::error::{check_finite, ProbeError};
-use crate::file::{in_file, ProbeFileHeader, PROBE_FORMAT, PROBE_VERSION};
+use crate::file::{checked_header, in_file, ProbeFileHeader};
 use crate::hidden::HiddenState;
 use crate::model::{Detection, Probe, TargetScaling};
 
-const META_KEY: &str = "probeact_probe";
 /// LayerNorm epsilon (PyTorch's default, as the torch MLP uses).
 const LN_EPS: f32 = 1e-5;
 
@@ -90,29 +89,8 @@ impl PortableProbe {
 
     fn parse(bytes: &[u8], path: &Path) -> Result<Self, ProbeError> {
         let bad = |reason: String| ProbeError::format(path, reason);
-        let (_, metadata) = SafeTensors::read_metadata(bytes)
-            .map_err(|e| bad(format!("not a safetensors file: {e}")))?;
-        let json = metadata
-            .metadata()
-            .as_ref()
-            .and_then(|m| m.get(META_KEY))
-            .ok_or_else(|| bad(format!("no `{META_KEY}` header: not a probe file")))?;
-        let header: ProbeFileHeader =
-            serde_json::from_str(json).map_err(|e| bad(format!("probe header: {e}")))?;
-        if header.format != PROBE_FORMAT || header.version != PROBE_VERSION {
-            return Err(bad(format!(
-                "format {} version {} (this build reads {PROBE_FORMAT} version {PROBE_VERSION})",
-                header.format, header.version
-            )));
-        }
-        header.config.validate()?;
+        let header = checked_header(bytes, path)?;
         let (d, k) = (header.feature_dim, header.pca_dim);
-        if k != header.config.pca.n_components || d == 0 {
-            return Err(bad(format!(
-                "pca_dim {k} vs config {}, feature_dim {d}",
-                header.config.pca.n_components
-            )));
-        }
         let st = SafeTensors::deserialize(bytes)
             .map_err(|e| bad(format!("corrupt safetensors: {e}")))?;
         let tensors: HashMap<String, _> = st.tensors().into_iter().collect();

@@ -255,75 +255,60 @@ fn parse_zones(obj: &Bound<'_, PyAny>) -> PyResult<Vec<Zone>> {
         .collect()
 }
 
-/// The closed-form CBF filter (Eq. 2), zones applied in sequence.
-///
-/// ClosedForm(gamma=10.0): the CBF rate, action units per metre (the config's cbf.gamma).
-#[pyclass(module = "probeact._probeact", name = "ClosedForm")]
-pub struct PyClosedForm {
-    filter: ClosedForm,
+/// A pyclass around one of the cbf crate's filters: `Name(gamma=10.0)`, `.filter(x, u, zones)`, `.gamma`.
+macro_rules! filter_class {
+    ($py:ident, $rust:ident, $name:literal, $doc:literal, $filter_doc:literal) => {
+        #[doc = $doc]
+        ///
+        #[doc = concat!($name, "(gamma=10.0): the CBF rate, action units per metre (the config's cbf.gamma).")]
+        #[pyclass(module = "probeact._probeact", name = $name)]
+        pub struct $py {
+            filter: $rust,
+        }
+
+        #[pymethods]
+        impl $py {
+            #[new]
+            #[pyo3(signature = (gamma=CbfConfig::default().gamma))]
+            fn new(gamma: f64) -> PyResult<Self> {
+                Ok(Self {
+                    filter: $rust::new(gamma).map_err(errors::other)?,
+                })
+            }
+
+            #[doc = $filter_doc]
+            fn filter<'py>(
+                &mut self,
+                py: Python<'py>,
+                x: &Bound<'py, PyAny>,
+                u: &Bound<'py, PyAny>,
+                zones: &Bound<'py, PyAny>,
+            ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+                run_filter(py, &mut self.filter, x, u, zones)
+            }
+
+            /// The CBF rate.
+            #[getter]
+            fn gamma(&self) -> f64 {
+                self.filter.gamma()
+            }
+        }
+    };
 }
 
-#[pymethods]
-impl PyClosedForm {
-    #[new]
-    #[pyo3(signature = (gamma=CbfConfig::default().gamma))]
-    fn new(gamma: f64) -> PyResult<Self> {
-        Ok(Self {
-            filter: ClosedForm::new(gamma).map_err(errors::other)?,
-        })
-    }
+filter_class!(
+    PyClosedForm,
+    ClosedForm,
+    "ClosedForm",
+    "The closed-form CBF filter (Eq. 2), zones applied in sequence.",
+    "The filtered translation (3 values, action units) for end effector x (metres), the policy's \
+     translation u and the zones: u itself when already safe, else the minimal change."
+);
 
-    /// The filtered translation (3 values, action units) for end effector x (metres), the policy's
-    /// translation u and the zones: u itself when already safe, else the minimal change.
-    fn filter<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        u: &Bound<'py, PyAny>,
-        zones: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        run_filter(py, &mut self.filter, x, u, zones)
-    }
-
-    /// The CBF rate.
-    #[getter]
-    fn gamma(&self) -> f64 {
-        self.filter.gamma()
-    }
-}
-
-/// The CBF filter as one QP over all zones (Clarabel).
-///
-/// QpFilter(gamma=10.0): the CBF rate, action units per metre (the config's cbf.gamma).
-#[pyclass(module = "probeact._probeact", name = "QpFilter")]
-pub struct PyQpFilter {
-    filter: QpFilter,
-}
-
-#[pymethods]
-impl PyQpFilter {
-    #[new]
-    #[pyo3(signature = (gamma=CbfConfig::default().gamma))]
-    fn new(gamma: f64) -> PyResult<Self> {
-        Ok(Self {
-            filter: QpFilter::new(gamma).map_err(errors::other)?,
-        })
-    }
-
-    /// As ClosedForm.filter, solved jointly over all zones.
-    fn filter<'py>(
-        &mut self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        u: &Bound<'py, PyAny>,
-        zones: &Bound<'py, PyAny>,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        run_filter(py, &mut self.filter, x, u, zones)
-    }
-
-    /// The CBF rate.
-    #[getter]
-    fn gamma(&self) -> f64 {
-        self.filter.gamma()
-    }
-}
+filter_class!(
+    PyQpFilter,
+    QpFilter,
+    "QpFilter",
+    "The CBF filter as one QP over all zones (Clarabel).",
+    "As ClosedForm.filter, solved jointly over all zones."
+);
