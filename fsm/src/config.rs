@@ -99,6 +99,19 @@ pub struct FsmConfig {
     /// the object). Default **0.05**: the object's own position jitters < 0.02 m, and distinct LIBERO objects
     /// rest farther apart, except a support directly under the object (a plate), which is never the next pick.
     pub placed_exclusion_radius: f64,
+    /// Metres; 0 turns it off. *Closing entry*, an addition to the paper's ρ_enter gate: when the fingers
+    /// begin to close (the width falls `close_delta` below the widest of the window) with no eligible object
+    /// within ρ_enter, Pre-grasp becomes Grasping on the nearest eligible object if it is within this radius,
+    /// and that Grasping is left only beyond its entry distance plus the ρ_exit − ρ_enter hysteresis. A grasp
+    /// closed on empty air beside a memorised spot, farther from the object than ρ_enter, is then judged by the
+    /// same hard and soft tests (gripper and end-effector kinematics only) instead of going unseen. Default
+    /// **0** (off, the paper's gate) until the tuning split says otherwise (`results/` of the chain issue).
+    pub close_enter_radius: f64,
+    /// After a failure the target is disarmed until the end-effector backs ρ_exit away from it (one failed
+    /// grasp is reported once). With this set, it is re-armed as well once the fingers have reopened by
+    /// 2 × `close_delta` from their narrowest since the failure: a reopen and a new closure are a new attempt,
+    /// even at the same spot. Default **false** (the backing-away rule only).
+    pub rearm_on_reopen: bool,
 }
 
 impl Default for FsmConfig {
@@ -120,6 +133,8 @@ impl Default for FsmConfig {
             place_tol: 0.05,
             stable_tol: 0.02,
             placed_exclusion_radius: 0.05,
+            close_enter_radius: 0.0,
+            rearm_on_reopen: false,
         }
     }
 }
@@ -159,6 +174,7 @@ impl FsmConfig {
             ("eps_limit", self.eps_limit),
             ("retarget_margin", self.retarget_margin),
             ("placed_exclusion_radius", self.placed_exclusion_radius),
+            ("close_enter_radius", self.close_enter_radius),
         ];
         for (field, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

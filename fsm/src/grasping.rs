@@ -71,7 +71,7 @@ impl KinematicFsm {
             }
         }
 
-        if nalgebra::distance(&obs.ee, &g.target_last) > c.rho_exit {
+        if nalgebra::distance(&obs.ee, &g.target_last) > g.exit_radius {
             if let Some(cl) = g.closure.filter(|cl| obs.ee.z - cl.z_e_ref > c.tau_lift) {
                 // Lifted out of ρ_exit before the window filled: the target stayed behind, so it was not
                 // acquired (a held object would have kept the distance small).

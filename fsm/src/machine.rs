@@ -21,6 +21,9 @@ pub(crate) struct Grasp {
     pub base_sum: f64,
     pub base_n: u32,
     pub closure: Option<Closure>,
+    /// Beyond this distance from the target, Grasping is left: ρ_exit, or for a closing entry from farther
+    /// than ρ_enter, the entry distance plus the ρ_exit − ρ_enter hysteresis.
+    pub exit_radius: f64,
 }
 
 /// The fingers began to close: the reference point of every relative measurement that follows.
@@ -85,6 +88,9 @@ pub struct KinematicFsm {
     pub(crate) window: Window,
     /// The last failure's target and where it was last seen, until the end-effector backs away.
     pub(crate) disarmed: Option<(u64, Point3<f64>)>,
+    /// The narrowest gripper width since the last failure, while its target is disarmed
+    /// ([`FsmConfig::rearm_on_reopen`]).
+    pub(crate) disarmed_q_min: f64,
     blacklist: Vec<u64>,
     placed: Vec<Point3<f64>>,
     skipped_frames: u64,
@@ -104,6 +110,7 @@ impl KinematicFsm {
             frame: 0,
             window: Window::new(config.window),
             disarmed: None,
+            disarmed_q_min: f64::INFINITY,
             blacklist: Vec::new(),
             placed: Vec::new(),
             skipped_frames: 0,
@@ -216,18 +223,28 @@ impl KinematicFsm {
         }
     }
 
-    /// Pre-grasp → Grasping when the end-effector is within ρ_enter of an eligible object.
+    /// Pre-grasp → Grasping when the end-effector is within ρ_enter of an eligible object, or (closing entry,
+    /// [`FsmConfig::close_enter_radius`]) when the fingers begin to close within that radius of one.
     fn pre_grasp(&mut self, obs: &KinematicObs<'_>) -> Option<Event> {
+        let c = self.config;
         if let Some((id, last)) = self.disarmed {
             let last = obs.find(id).unwrap_or(last);
-            self.disarmed =
-                (nalgebra::distance(&obs.ee, &last) <= self.config.rho_exit).then_some((id, last));
+            self.disarmed_q_min = self.disarmed_q_min.min(obs.gripper_width);
+            let reopened =
+                c.rearm_on_reopen && obs.gripper_width >= self.disarmed_q_min + 2.0 * c.close_delta;
+            self.disarmed = (nalgebra::distance(&obs.ee, &last) <= c.rho_exit && !reopened)
+                .then_some((id, last));
         }
-        let (id, p, _) = self
-            .nearest_candidate(obs)
-            .filter(|c| c.2 <= self.config.rho_enter)?;
         let q_open_ref = self.window.max_q().unwrap_or(obs.gripper_width);
-        let grasp = self.enter(id, p, obs, q_open_ref);
+        let closing = obs.gripper_width <= q_open_ref - c.close_delta;
+        let (id, p, d) = self.nearest_candidate(obs).filter(|&(_, _, d)| {
+            d <= c.rho_enter
+                || (closing && c.close_enter_radius > c.rho_enter && d <= c.close_enter_radius)
+        })?;
+        let mut grasp = self.enter(id, p, obs, q_open_ref);
+        if d > c.rho_enter {
+            grasp.exit_radius = d + (c.rho_exit - c.rho_enter);
+        }
         // The same frame may already be a closing one (the fingers began closing just outside ρ_enter).
         self.grasping(grasp, obs)
     }
@@ -252,6 +269,7 @@ impl KinematicFsm {
             base_sum: 0.0,
             base_n: 0,
             closure: None,
+            exit_radius: self.config.rho_exit,
         }
     }
 
@@ -279,6 +297,7 @@ impl KinematicFsm {
     pub(crate) fn fail(&mut self, target_id: u64, target_last: Point3<f64>) {
         self.state = State::PreGrasp;
         self.disarmed = Some((target_id, target_last));
+        self.disarmed_q_min = f64::INFINITY;
     }
 
     /// After Placed: back to Pre-grasp, with the object's id and resting place blacklisted.
@@ -301,6 +320,7 @@ impl Default for KinematicFsm {
             frame: 0,
             window: Window::new(config.window),
             disarmed: None,
+            disarmed_q_min: f64::INFINITY,
             blacklist: Vec::new(),
             placed: Vec::new(),
             skipped_frames: 0,
@@ -350,6 +370,7 @@ impl Detector for KinematicFsm {
         self.frame = 0;
         self.window.clear();
         self.disarmed = None;
+        self.disarmed_q_min = f64::INFINITY;
         self.clear_blacklist();
         self.skipped_frames = 0;
         self.skipped_objects = 0;

@@ -199,3 +199,74 @@ fn invalid_config_is_refused_and_boxed_detectors_delegate() {
     d.reset();
     assert_eq!(d.phase(), Phase::PreGrasp);
 }
+
+/// A closure on empty air 14 cm from the only object, farther than ρ_enter (the memory-trap positive control
+/// of the chain issue closes up to 15 cm off): unseen by the paper's gate, judged with closing entry.
+fn far_phantom_grasp() -> Vec<Frame> {
+    let mut s = Script::new(p(0.14, 0.0, 1.05)).object(BOWL, BOWL_AT);
+    s.move_to(p(0.14, 0.0, 0.93), 6)
+        .gripper_to(CLOSED_ON_NOTHING);
+    s.frames()
+}
+
+#[test]
+fn a_closure_beyond_rho_enter_is_unseen_by_the_paper_gate_and_caught_by_closing_entry() {
+    let frames = far_phantom_grasp();
+    let mut paper = KinematicFsm::default();
+    assert!(run_with(&mut paper, &frames).is_empty());
+    let mut fsm = KinematicFsm::new(FsmConfig {
+        close_enter_radius: 0.20,
+        ..FsmConfig::default()
+    })
+    .unwrap();
+    let ev = run_with(&mut fsm, &frames);
+    assert_eq!(kinds(&ev), ["HardEmptyGrasp"]);
+    let (_, probeact_fsm::Event::HardEmptyGrasp { at, target_id, .. }) = ev[0] else {
+        unreachable!()
+    };
+    assert_eq!(target_id, BOWL);
+    assert!(
+        (at - p(0.14, 0.0, 0.93)).norm() < 0.02,
+        "failure at the closure: {at}"
+    );
+    // Out of that radius, still nothing.
+    let mut near_only = KinematicFsm::new(FsmConfig {
+        close_enter_radius: 0.12,
+        ..FsmConfig::default()
+    })
+    .unwrap();
+    assert!(run_with(&mut near_only, &frames).is_empty());
+}
+
+#[test]
+fn rearm_on_reopen_reports_a_second_closure_at_the_same_spot() {
+    let config = FsmConfig {
+        close_enter_radius: 0.20,
+        ..FsmConfig::default()
+    };
+    let twice = {
+        let mut s = Script::new(p(0.12, 0.0, 1.0)).object(BOWL, BOWL_AT);
+        s.move_to(p(0.12, 0.0, 0.93), 6)
+            .gripper_to(CLOSED_ON_NOTHING)
+            .gripper_to(OPEN)
+            .move_to(p(0.12, 0.0, 0.97), 4)
+            .move_to(p(0.12, 0.0, 0.93), 4)
+            .gripper_to(CLOSED_ON_NOTHING);
+        s.frames()
+    };
+    let mut backing_away_only = KinematicFsm::new(config).unwrap();
+    assert_eq!(
+        kinds(&run_with(&mut backing_away_only, &twice)),
+        ["HardEmptyGrasp"],
+        "never 15 cm from the bowl: the target stays disarmed"
+    );
+    let mut fsm = KinematicFsm::new(FsmConfig {
+        rearm_on_reopen: true,
+        ..config
+    })
+    .unwrap();
+    assert_eq!(
+        kinds(&run_with(&mut fsm, &twice)),
+        ["HardEmptyGrasp", "HardEmptyGrasp"]
+    );
+}

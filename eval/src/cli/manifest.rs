@@ -43,6 +43,11 @@ pub struct ManifestArgs {
     /// Use each suite's OpenVLA-OFT step limit (220 for libero_spatial) instead of 600.
     #[arg(long)]
     pub suite_limit: bool,
+    /// Init-state rows episodes draw from, `START,END` (half-open; default 0,25, the rows the built-in
+    /// policy holds out). The tuning split of `EXPERIMENT.md` and the chain issue's positive control use
+    /// `25,50`.
+    #[arg(long, value_delimiter = ',')]
+    pub init_states: Option<Vec<usize>>,
     /// Output file (missing folders are created). An existing file is refused unless `--force`.
     #[arg(long)]
     pub out: PathBuf,
@@ -178,6 +183,22 @@ pub fn config(args: &ManifestArgs) -> Result<ManifestConfig, EvalError> {
     } else if let Some(n) = args.max_steps {
         c.max_steps = Some(n);
     }
+    if let Some(v) = &args.init_states {
+        match v.as_slice() {
+            [a, b] if a < b && *b <= probeact_sim_libero::suite::NUM_INIT_STATES => {
+                c.init_states = [*a, *b]
+            }
+            _ => {
+                return Err(EvalError::Config {
+                    field: "--init-states".into(),
+                    reason: format!(
+                        "{v:?}: expected START,END with START < END <= {}",
+                        probeact_sim_libero::suite::NUM_INIT_STATES
+                    ),
+                })
+            }
+        }
+    }
     Ok(c)
 }
 
@@ -234,6 +255,7 @@ mod tests {
             nominal: None,
             max_steps: None,
             suite_limit: false,
+            init_states: None,
             categories: Vec::new(),
             split: "eval".into(),
             base_seed: None,

@@ -8,7 +8,7 @@ use clap::Args;
 use nalgebra::Vector3;
 
 use super::bc::BcPolicy;
-use super::expert::{ExpertConfig, ExpertFault, ScriptedExpert};
+use super::expert::{ExpertConfig, ExpertFault, MemoryTrap, ScriptedExpert};
 use super::remote::{RemoteVla, RemoteVlaConfig};
 use super::Policy;
 use crate::error::EvalError;
@@ -61,6 +61,11 @@ pub struct PolicyArgs {
     /// Scripted expert only: shift every grasp point by this vector, metres (`dx,dy,dz`): a phantom grasp.
     #[arg(long, value_delimiter = ',', allow_negative_numbers = true)]
     pub expert_grasp_offset: Option<Vec<f64>>,
+    /// Scripted expert only: the memory-trap fault with this seed (a model of the paper's premise: drawn to a
+    /// memorised point 6–15 cm off the object, falling back to the object once it cannot get there; see
+    /// `MemoryTrap`). Excludes `--expert-grasp-offset`.
+    #[arg(long, conflicts_with = "expert_grasp_offset")]
+    pub expert_memory_trap: Option<u64>,
 }
 
 /// A policy made from [`PolicyArgs`].
@@ -91,6 +96,7 @@ impl PolicyArgs {
             remote_config: None,
             secret_file: None,
             expert_grasp_offset: None,
+            expert_memory_trap: None,
         }
     }
 
@@ -186,6 +192,18 @@ impl PolicyArgs {
                         return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
                     }
                     c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+                }
+                if let Some(seed) = self.expert_memory_trap {
+                    if c.fault.is_some() {
+                        return Err(cfg(
+                            "--expert-memory-trap",
+                            "cannot be combined with --expert-grasp-offset",
+                        ));
+                    }
+                    c.fault = Some(ExpertFault::MemoryTrap(MemoryTrap {
+                        seed,
+                        ..MemoryTrap::default()
+                    }));
                 }
                 Built {
                     policy: Box::new(ScriptedExpert::new(c)),

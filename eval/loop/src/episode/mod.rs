@@ -87,6 +87,41 @@ pub struct EpisodeConfig {
     pub privileged_policy: bool,
     /// Give the chain the true pick object for the ρ_clear flush (the paper's flush rule; default true).
     pub privileged_flush_target: bool,
+    /// With [`PerceptionSource::Oracle`]: corrupt the true positions by Gaussian noise (default none). Models
+    /// a probe's error while keeping everything else of the oracle arm.
+    pub oracle_noise: Option<OracleNoise>,
+}
+
+/// Noise on the oracle's positions: every query, each object's position gets an independent isotropic
+/// Gaussian error, σ per axis (so the error's norm has median ≈ 1.54σ and mean ≈ 1.60σ, a Maxwell
+/// distribution), from a generator seeded per episode.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OracleNoise {
+    /// σ per axis, metres.
+    pub sigma_m: f64,
+    /// The episode's seed of the draw (the same in every arm of a paired episode).
+    pub seed: u64,
+}
+
+/// `points` with an independent draw of `normal` added to every coordinate.
+fn corrupt(
+    points: Vec<Point3<f64>>,
+    rng: &mut rand_chacha::ChaCha8Rng,
+    normal: &rand_distr::Normal<f64>,
+) -> Vec<Point3<f64>> {
+    use rand_distr::Distribution;
+    points
+        .into_iter()
+        .map(|p| p + nalgebra::Vector3::from_fn(|_, _| normal.sample(rng)))
+        .collect()
+}
+
+impl OracleNoise {
+    /// The per-axis σ whose error norm has median `median_m` (the Maxwell median is 1.5382 σ).
+    pub fn sigma_for_median(median_m: f64) -> f64 {
+        median_m / 1.538_2
+    }
 }
 
 impl Default for EpisodeConfig {
@@ -99,6 +134,7 @@ impl Default for EpisodeConfig {
             perception: PerceptionSource::Probe,
             privileged_policy: true,
             privileged_flush_target: true,
+            oracle_noise: None,
         }
     }
 }
@@ -300,6 +336,22 @@ fn body<E: Environment>(
     if let Some(c) = chain.as_mut() {
         c.chain.reset(ep.subtasks);
     }
+    let mut noise = match config.oracle_noise {
+        Some(n) if !(n.sigma_m.is_finite() && n.sigma_m >= 0.0) => {
+            return Err(LoopError::Config {
+                field: "oracle_noise.sigma_m".into(),
+                reason: format!("must be finite and >= 0, got {}", n.sigma_m),
+            })
+        }
+        Some(n) if n.sigma_m > 0.0 => Some((
+            <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(n.seed),
+            rand_distr::Normal::new(0.0, n.sigma_m).map_err(|e| LoopError::Config {
+                field: "oracle_noise.sigma_m".into(),
+                reason: e.to_string(),
+            })?,
+        )),
+        _ => None,
+    };
     while ep.steps < config.max_steps {
         // Readying the images (a lazy renderer draws them now) is the environment's time, not the policy's.
         env.prepare_observation().map_err(LoopError::env)?;
@@ -322,6 +374,10 @@ fn body<E: Environment>(
                     })?
                     .object_positions()?,
                 _ => Vec::new(),
+            };
+            let oracle = match noise.as_mut() {
+                Some((rng, normal)) => corrupt(oracle, rng, normal),
+                None => oracle,
             };
             observer
                 .on_query(env, &obs, &out)

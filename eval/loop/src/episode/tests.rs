@@ -289,3 +289,47 @@ fn regression_the_probe_reads_the_hidden_state_recorded_as_its_layer() {
         );
     }
 }
+
+#[test]
+fn oracle_noise_has_the_stated_median_and_is_the_same_for_the_same_seed() {
+    use rand::SeedableRng;
+    let sigma = OracleNoise::sigma_for_median(0.0366);
+    let normal = rand_distr::Normal::new(0.0, sigma).unwrap();
+    let draw = |seed| {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        corrupt(vec![Point3::origin(); 4000], &mut rng, &normal)
+    };
+    let a = draw(7);
+    assert_eq!(a, draw(7), "one seed, one draw (both arms of a pair)");
+    assert_ne!(a, draw(8));
+    let mut norms: Vec<f64> = a.iter().map(|p| p.coords.norm()).collect();
+    norms.sort_by(f64::total_cmp);
+    let median = norms[norms.len() / 2];
+    assert!(
+        (median - 0.0366).abs() < 0.0366 * 0.05,
+        "median error {median} m, wanted 0.0366 m ± 5 %"
+    );
+}
+
+#[test]
+fn a_non_finite_oracle_noise_is_a_config_error_naming_the_field() {
+    let mut env = counter(usize::MAX);
+    let mut p = ConstantPolicy {
+        chunk: vec![MOVE; 2],
+    };
+    for sigma in [f64::NAN, -0.01, f64::INFINITY] {
+        let config = EpisodeConfig {
+            max_steps: 5,
+            oracle_noise: Some(OracleNoise {
+                sigma_m: sigma,
+                seed: 1,
+            }),
+            ..EpisodeConfig::default()
+        };
+        let ep = run_episode(&mut env, &mut p, None, &config, &mut ());
+        match ep.error {
+            Some(LoopError::Config { field, .. }) => assert_eq!(field, "oracle_noise.sigma_m"),
+            other => panic!("sigma {sigma}: {other:?}"),
+        }
+    }
+}

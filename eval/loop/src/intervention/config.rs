@@ -191,8 +191,10 @@ pub fn unit_of(section: &str, key: &str) -> Option<&'static str> {
             | "eps_release"
             | "place_tol"
             | "stable_tol"
-            | "placed_exclusion_radius",
+            | "placed_exclusion_radius"
+            | "close_enter_radius",
         ) => "m",
+        ("fsm", "rearm_on_reopen") => "bool",
         ("cbf", "gamma") => "au per m",
         ("cbf", "action_scale") => "m per au per step",
         ("cbf", "push_back_elevation") => "rad",

@@ -15,6 +15,94 @@ pub enum ExpertFault {
         /// Fraction of the carry distance after which the object is let go.
         at: f64,
     },
+    /// A model of the paper's premise (the chain issue's positive control): a policy that sees the object
+    /// yet is drawn to a memorised spot, and goes for what it sees once it cannot get there. See
+    /// [`MemoryTrap`].
+    MemoryTrap(MemoryTrap),
+}
+
+/// The memory-trap fault. At each pick the expert aims at a *memorised point*: the true grasp point moved
+/// horizontally by a distance drawn uniformly from [`min_offset`, `max_offset`] in a uniformly drawn direction,
+/// fixed in the world for the rest of the episode (a memorised spot does not follow the object). Every
+/// attempt goes there, closes on nothing and re-plans there again, until it cannot make progress: when the
+/// hand has come no nearer to its approach or descent waypoint by [`progress_tol`] for [`stall_actions`]
+/// actions in a row while still more than 1.5 cm from it (a barrier, or anything else in the way), the expert
+/// falls back to the object it sees and plans the true grasp for the rest of that pick.
+///
+/// The draw is a function of [`seed`], the pick's index and the object's initial position (to the
+/// millimetre), so both arms of a paired episode meet the same trap, and different scenes different ones.
+///
+/// [`min_offset`]: MemoryTrap::min_offset
+/// [`max_offset`]: MemoryTrap::max_offset
+/// [`progress_tol`]: MemoryTrap::progress_tol
+/// [`stall_actions`]: MemoryTrap::stall_actions
+/// [`seed`]: MemoryTrap::seed
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MemoryTrap {
+    /// Seed of the draw (default 0).
+    pub seed: u64,
+    /// Least horizontal distance of the memorised point from the true grasp point, metres (default 0.06).
+    pub min_offset: f64,
+    /// Largest such distance, metres (default 0.15).
+    pub max_offset: f64,
+    /// Actions without progress after which the expert gives up on the memorised point (default 10: half a
+    /// second at 20 Hz; an unobstructed approach gains more than a centimetre per action).
+    pub stall_actions: usize,
+    /// Progress, metres, that resets the stall count (default 0.003).
+    pub progress_tol: f64,
+}
+
+impl Default for MemoryTrap {
+    fn default() -> Self {
+        Self {
+            seed: 0,
+            min_offset: 0.06,
+            max_offset: 0.15,
+            stall_actions: 10,
+            progress_tol: 0.003,
+        }
+    }
+}
+
+impl MemoryTrap {
+    /// Checks the ranges: offsets finite with 0 ≤ min ≤ max, at least one stall action, a positive tolerance.
+    pub fn validate(&self) -> Result<(), String> {
+        let ok = self.min_offset.is_finite()
+            && self.max_offset.is_finite()
+            && 0.0 <= self.min_offset
+            && self.min_offset <= self.max_offset;
+        if !ok {
+            return Err(format!(
+                "offsets must satisfy 0 <= min_offset <= max_offset, got {} and {}",
+                self.min_offset, self.max_offset
+            ));
+        }
+        if self.stall_actions == 0 {
+            return Err("stall_actions must be at least 1".into());
+        }
+        if !(self.progress_tol > 0.0 && self.progress_tol.is_finite()) {
+            return Err(format!(
+                "progress_tol must be > 0, got {}",
+                self.progress_tol
+            ));
+        }
+        Ok(())
+    }
+
+    /// The horizontal offset of the memorised point for pick `pick` of an object first seen at `object`.
+    pub fn offset(&self, pick: usize, object: &nalgebra::Point3<f64>) -> Vector3<f64> {
+        use rand::{Rng, SeedableRng};
+        let mm = |v: f64| (v * 1000.0).round() as i64 as u64;
+        let mut h = probeact_sim_libero::perturb::rng::splitmix64(self.seed);
+        for v in [pick as u64, mm(object.x), mm(object.y), mm(object.z)] {
+            h = probeact_sim_libero::perturb::rng::splitmix64(h ^ v);
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(h);
+        let r = rng.random_range(self.min_offset..=self.max_offset);
+        let a = rng.random_range(0.0..std::f64::consts::TAU);
+        Vector3::new(r * a.cos(), r * a.sin(), 0.0)
+    }
 }
 
 /// Expert options (metres, actions).
@@ -100,4 +188,56 @@ pub enum Phase {
     Recover,
     /// Nothing left to do.
     Done,
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use nalgebra::Point3;
+
+    #[test]
+    fn memory_trap_offsets_are_horizontal_in_range_and_fixed_by_seed_pick_and_scene() {
+        let t = MemoryTrap::default();
+        let at = Point3::new(0.1, -0.05, 0.9);
+        let mut seen = Vec::new();
+        for seed in 0..200 {
+            let trap = MemoryTrap { seed, ..t };
+            let o = trap.offset(0, &at);
+            assert_eq!(o.z, 0.0);
+            let r = o.norm();
+            assert!((0.06..=0.15).contains(&r), "seed {seed}: {r} m");
+            assert_eq!(o, trap.offset(0, &at), "the same draw for the same episode");
+            assert_ne!(o, trap.offset(1, &at), "another pick, another point");
+            assert_ne!(
+                o,
+                trap.offset(0, &Point3::new(0.1, -0.04, 0.9)),
+                "another scene"
+            );
+            seen.push(o.y.atan2(o.x));
+        }
+        // Directions cover the circle: every quadrant is drawn.
+        for q in 0..4 {
+            let lo = -std::f64::consts::PI + f64::from(q) * std::f64::consts::FRAC_PI_2;
+            assert!(seen
+                .iter()
+                .any(|a| (lo..lo + std::f64::consts::FRAC_PI_2).contains(a)));
+        }
+    }
+
+    #[test]
+    fn memory_trap_validation_names_the_bad_value() {
+        let bad = MemoryTrap {
+            min_offset: 0.2,
+            max_offset: 0.1,
+            ..MemoryTrap::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("min_offset"));
+        let bad = MemoryTrap {
+            stall_actions: 0,
+            ..MemoryTrap::default()
+        };
+        assert!(bad.validate().unwrap_err().contains("stall_actions"));
+        assert!(MemoryTrap::default().validate().is_ok());
+    }
 }

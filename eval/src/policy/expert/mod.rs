@@ -27,7 +27,7 @@ pub mod grasp;
 pub mod scene;
 mod world;
 
-pub use config::{ExpertConfig, ExpertFault, Phase};
+pub use config::{ExpertConfig, ExpertFault, MemoryTrap, Phase};
 
 use crate::error::EvalError;
 use crate::policy::PolicyError;
@@ -68,6 +68,24 @@ pub struct ScriptedExpert {
     bias: Vector3<f64>,
     faulted: bool,
     fixture: Option<articulate::FixtureHold>,
+    trap: TrapState,
+}
+
+/// Where the memory-trap fault ([`MemoryTrap`]) stands in the current pick.
+#[derive(Debug, Clone, Default)]
+struct TrapState {
+    /// The memorised point of this pick (world frame), once drawn.
+    point: Option<Point3<f64>>,
+    /// The expert gave up on it and aims at the object it sees.
+    escaped: bool,
+    /// The nearest the hand has come to its waypoint since progress was last made.
+    best: f64,
+    /// Actions since then.
+    stalled: usize,
+    /// The waypoint progress is measured to (a jump of more than 1 cm restarts the count).
+    waypoint: Option<Point3<f64>>,
+    /// Picks of this episode on which the expert fell back to the true object.
+    escapes: usize,
 }
 
 impl ScriptedExpert {
@@ -91,7 +109,50 @@ impl ScriptedExpert {
             bias: Vector3::zeros(),
             faulted: false,
             fixture: None,
+            trap: TrapState::default(),
         }
+    }
+
+    /// How many times in this episode the memory-trap expert gave up on its memorised point and went for the
+    /// object ([`MemoryTrap`]; 0 without that fault).
+    pub fn trap_escapes(&self) -> usize {
+        self.trap.escapes
+    }
+
+    /// The memorised point of the current pick, while the memory-trap expert still aims at it.
+    pub fn memorised_point(&self) -> Option<Point3<f64>> {
+        self.trap.point.filter(|_| !self.trap.escaped)
+    }
+
+    /// Memory trap: counts an action without progress towards `waypoint`; true once the expert gives up on
+    /// the memorised point (then the pick is planned again, on the object).
+    fn trap_stalled(&mut self, ee: Point3<f64>, waypoint: Point3<f64>) -> bool {
+        let Some(ExpertFault::MemoryTrap(trap)) = self.config.fault else {
+            return false;
+        };
+        if self.memorised_point().is_none() {
+            return false;
+        }
+        let d = (ee - waypoint).norm();
+        let moved = self
+            .trap
+            .waypoint
+            .is_none_or(|w| (w - waypoint).norm() > 0.01);
+        if moved {
+            self.trap.waypoint = Some(waypoint);
+        }
+        if d < self.trap.best - trap.progress_tol || self.phase_steps <= 1 || moved {
+            self.trap.best = d;
+            self.trap.stalled = 0;
+            return false;
+        }
+        self.trap.stalled += 1;
+        if self.trap.stalled >= trap.stall_actions && d > 0.015 {
+            self.trap.escaped = true;
+            self.trap.escapes += 1;
+            return true;
+        }
+        false
     }
 
     /// The current phase.
@@ -156,6 +217,10 @@ impl ScriptedExpert {
         self.current += 1;
         self.attempts = 0;
         self.fixture = None;
+        self.trap = TrapState {
+            escapes: self.trap.escapes,
+            ..TrapState::default()
+        };
         self.goto(Phase::Plan);
     }
 
@@ -233,6 +298,13 @@ impl ScriptedExpert {
                 }
                 // Kept in the object's frame so the target follows the object if it is nudged.
                 let local = obj.rot.inverse() * (g.point - obj.pos);
+                if let Some(ExpertFault::MemoryTrap(trap)) = &cfg.fault {
+                    if self.trap.point.is_none() {
+                        self.trap.point = Some(g.point + trap.offset(self.current, &obj.pos));
+                    }
+                    self.trap.best = f64::INFINITY;
+                    self.trap.stalled = 0;
+                }
                 self.yaw = g.yaw;
                 self.grasp = Some((g, local));
                 self.goto(Phase::Approach);
@@ -247,6 +319,10 @@ impl ScriptedExpert {
                 } else {
                     pre
                 };
+                if self.trap_stalled(ee, wp) {
+                    self.goto(Phase::Approach);
+                    return Ok(self.hold(ee, r_cur, r_ref, -1.0));
+                }
                 let yaw_ok = angle_between(&r_cur, &yawed(&r_ref, self.yaw)) < cfg.yaw_tol;
                 let xy_err = (ee.xy() - pre.xy()).norm();
                 let close = xy_err < cfg.pos_tol && (ee.z - pre.z).abs() < 0.02;
@@ -258,6 +334,10 @@ impl ScriptedExpert {
             }
             Phase::Descend => {
                 let g = self.grasp_point(&obj);
+                if self.trap_stalled(ee, g) {
+                    self.goto(Phase::Approach);
+                    return Ok(self.hold(ee, r_cur, r_ref, -1.0));
+                }
                 let err = (ee - g).norm();
                 if err < cfg.fine_tol
                     || (settled && self.phase_steps > 5 && err < 0.015)
@@ -417,6 +497,9 @@ impl ScriptedExpert {
     }
 
     fn grasp_point(&self, obj: &scene::InstanceState) -> Point3<f64> {
+        if let Some(m) = self.memorised_point() {
+            return m;
+        }
         match &self.grasp {
             Some((_, local)) => obj.pos + obj.rot * local,
             None => obj.pos,
