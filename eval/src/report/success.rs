@@ -104,8 +104,10 @@ pub fn level_table(counts: &[CategoryCounts]) -> Table {
             format!("{:.4}", mcnemar_exact(c.rescued, c.broken)),
         ]);
     }
-    t.note("Levels as the manifest assigns them (1 = mildest); nominal episodes are level 1. Same pairs, intervals \
-            and test as Table 1.");
+    t.note(
+        "Levels as the manifest records them (1 = mildest). Same pairs, intervals \
+            and test as Table 1.",
+    );
     t
 }
 
