@@ -11,7 +11,7 @@
 //! | `_language_K_view_0_0_100_0_0_initstate_0` | `Language` | language |
 //! | `_light_K` | `Light` | light |
 //! | `_table_K`, `_tb_K` | `Table`, `TableWall` | background |
-//! | `_add_K`, `_levelK_sampleN` | `Add`, `Shift` | layout |
+//! | `_add_K`, `_levelK_sampleN` (libero_goal: `_moved_levelK_sampleN`) | `Add`, `Shift` | layout |
 //!
 //! Any other shape, and a view that perturbs both camera and robot (none does), is an error naming the variant.
 
@@ -187,6 +187,8 @@ pub fn parse_name(name: &str) -> std::result::Result<ParsedName, String> {
     let (head, last) = name.rsplit_once('_').ok_or_else(bad)?;
     if let Some(sample) = last.strip_prefix("sample").and_then(num) {
         let (base, level) = head.rsplit_once('_').ok_or_else(bad)?;
+        // libero_goal writes `<task>_moved_levelK_sampleN` (185 variants): `moved` is part of the marker.
+        let base = base.strip_suffix("_moved").unwrap_or(base);
         let level = level
             .strip_prefix("level")
             .and_then(num)

@@ -177,6 +177,21 @@ fn all_variants_of_the_installed_data() {
     ] {
         let v = variants_of(&paths, suite, &map, &scenes).unwrap();
         assert_eq!(v.len(), count, "{suite}");
+        // Regression: libero_goal's `<task>_moved_levelK_sampleN` parsed to a base `<task>_moved`, no LIBERO
+        // task, so eval refused any manifest holding one. Every base is a task of the suite.
+        let tasks: Vec<String> = crate::suite::suite_tasks(&paths, suite)
+            .unwrap()
+            .into_iter()
+            .map(|t| t.name)
+            .collect();
+        for x in &v {
+            assert!(
+                tasks.contains(&x.parsed.base),
+                "{}: base {}",
+                x.name,
+                x.parsed.base
+            );
+        }
         total += v.len();
         let mut per: BTreeMap<Category, (usize, usize)> = BTreeMap::new();
         for x in &v {
