@@ -41,6 +41,9 @@ pub struct ProtocolPrint {
     pub max_steps: Option<usize>,
     /// Whether the ρ_clear flush uses the simulator's true target (the paper's §3.4).
     pub privileged_flush_target: bool,
+    /// LIBERO-plus variants: the instruction form the policy got (absent for other manifests).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub liberoplus_instruction: Option<probeact_sim_libero::env::Instruction>,
 }
 
 /// Everything that decides an episode's outcome.
@@ -199,6 +202,7 @@ pub(crate) fn sample_fingerprint() -> Fingerprint {
             wait_actions: 10,
             max_steps: Some(30),
             privileged_flush_target: true,
+            liberoplus_instruction: None,
         },
         arms: vec![Arm::Baseline],
         renderer: "none".into(),

@@ -10,12 +10,14 @@
 //! | [`combine`] | several results files read as one run (`merge`, `report`) |
 //! | [`header`] | [`ResultsHeader`] and [`Fingerprint`]: which run a results file holds |
 //! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file that resumes only its own run |
+//! | [`liberoplus`] | LIBERO-plus's own variants: their environment and record ([`liberoplus::LiberoPlusRuns`]) |
 //! | [`trace`] | [`trace::Trace`]: per-step JSONL of one episode (`eval --trace`) |
 
 pub mod combine;
 pub mod episode;
 pub mod header;
 pub mod jsonl;
+pub mod liberoplus;
 pub mod pool;
 pub mod record;
 pub mod trace;

@@ -190,6 +190,53 @@ pub struct EpisodeRecord {
     /// Where its time went (absent in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<EpisodeTiming>,
+    /// The LIBERO-plus variant it ran (absent in runs of rule-drawn manifests and older records).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub liberoplus: Option<LiberoPlusRecord>,
+}
+
+/// How a LIBERO-plus variant ran (issue 18).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LiberoPlusRecord {
+    /// The variant's name in LIBERO-plus's task map.
+    pub variant: String,
+    /// Whether this was LIBERO-plus's own episode (every asset installed, nothing drawn differently).
+    pub exact: bool,
+    /// Whether a rule-drawn substitute stood in for assets no registry ships.
+    pub substitute: bool,
+    /// Why it is not exact.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub missing: Vec<String>,
+    /// Which instruction the policy got.
+    pub instruction: probeact_sim_libero::env::Instruction,
+    /// The row `report` counts it in: the category for exact episodes, `category · substitute` or
+    /// `category · own draws` otherwise, so they never mix into LIBERO-plus's numbers.
+    pub row: String,
+}
+
+impl LiberoPlusRecord {
+    /// The record of variant `lp` of category `category` run with `instruction`.
+    pub fn new(
+        lp: &probeact_sim_libero::liberoplus::LiberoPlusEpisode,
+        category: &str,
+        substitute: bool,
+        instruction: probeact_sim_libero::env::Instruction,
+    ) -> Self {
+        let row = match (lp.exact, substitute) {
+            (true, _) => category.to_string(),
+            (false, true) => format!("{category} · substitute"),
+            (false, false) => format!("{category} · own draws"),
+        };
+        Self {
+            variant: lp.variant.clone(),
+            exact: lp.exact,
+            substitute,
+            missing: lp.missing.clone(),
+            instruction,
+            row,
+        }
+    }
 }
 
 /// A seen track within this distance of the true pick object is taken to be it, metres (the state machine's
@@ -243,6 +290,7 @@ impl EpisodeRecord {
             renderer: None,
             protocol: None,
             timing: None,
+            liberoplus: None,
         }
     }
 

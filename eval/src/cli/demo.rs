@@ -270,6 +270,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         trace: Some(args.out.join("traces")),
         videos: None,
         videos_of: super::video::episodes::Keep::Failures,
+        liberoplus_suffixed_instruction: false,
         quiet: false,
     })?;
     let md = report::run(&ReportArgs {

@@ -14,6 +14,7 @@ use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
 use crate::benchmark::header::{self, PolicyPrint, ProtocolPrint};
+use crate::benchmark::liberoplus::LiberoPlusRuns;
 use crate::benchmark::{
     run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, Fingerprint,
     PerceptionSource, Results, ResultsHeader, RunConfig,
@@ -158,6 +159,10 @@ pub struct EvalArgs {
     /// Which episodes `--videos` keeps.
     #[arg(long, value_enum, default_value = "failures", requires = "videos")]
     pub videos_of: super::video::episodes::Keep,
+    /// LIBERO-plus variants: give the policy the instruction LIBERO-plus's evaluation gives, the variant's file
+    /// name with `_` → ` ` ("… view 0 0 100 0 0 initstate 5"; its issues #64/#65), not the clean one.
+    #[arg(long)]
+    pub liberoplus_suffixed_instruction: bool,
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
@@ -315,6 +320,7 @@ fn fingerprint(
             wait_actions: NUM_WAIT_ACTIONS,
             max_steps: run.max_steps,
             privileged_flush_target: run.privileged_flush_target,
+            liberoplus_instruction: None,
         },
         arms: arms.to_vec(),
         renderer,
@@ -401,19 +407,12 @@ pub fn errors_by_cause(records: &[EpisodeRecord]) -> String {
 pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     check_counts(args)?;
     let manifest = Manifest::read_json(&args.manifest)?;
-    if let Some(e) = manifest.episodes.iter().find(|e| e.liberoplus.is_some()) {
-        // Run as listed they would be nominal episodes; refuse until eval runs the variants' own files.
-        return Err(EvalError::Config {
-            field: "--manifest".into(),
-            reason: format!(
-                "{}: episode {} is LIBERO-plus variant {}; eval does not run LIBERO-plus's own variants yet \
-                 (issue 18)",
-                args.manifest.display(),
-                e.id,
-                e.liberoplus.as_ref().map_or("", |l| l.variant.as_str())
-            ),
-        });
-    }
+    // LIBERO-plus's own variants, resolved against the installed data before anything runs.
+    let liberoplus = LiberoPlusRuns::resolve(
+        &manifest,
+        &args.manifest,
+        args.liberoplus_suffixed_instruction,
+    )?;
     // A task the installed data lacks is an error naming the manifest now, not an errored record per episode.
     manifest.check_tasks(&DataPaths::from_env(), &args.manifest)?;
     let manifest_sha256 = checksum::sha256_file(&args.manifest)?;
@@ -484,6 +483,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         code: header::code_version(),
         renderers: Vec::new(),
     };
+    let header = liberoplus.stamp(header);
     if let Some(dir) = &args.trace {
         output::check_writable_dir(dir)?;
     }
@@ -554,6 +554,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
                 &run_config,
                 args.fast_render,
                 args.trace.as_deref(),
+                &liberoplus,
                 videos.as_ref(),
             );
             rec.renderer = Some(renderer.clone());
@@ -658,6 +659,7 @@ impl Worker {
         run: &RunConfig,
         fast_render: bool,
         trace: Option<&Path>,
+        liberoplus: &LiberoPlusRuns,
         videos: Option<&EpisodeVideos>,
     ) -> EpisodeRecord {
         let spec = EpisodeSpec {
@@ -670,13 +672,16 @@ impl Worker {
         };
         let built_at = std::time::Instant::now();
         let env = (|| -> Result<Env, EvalError> {
-            let mut env = Env::with_perturbation(
-                paths,
-                ep.suite,
-                &ep.task,
-                EnvConfig::default(),
-                &ep.perturbation,
-            )?;
+            let mut env = match liberoplus.env(paths, ep)? {
+                Some(env) => env,
+                None => Env::with_perturbation(
+                    paths,
+                    ep.suite,
+                    &ep.task,
+                    EnvConfig::default(),
+                    &ep.perturbation,
+                )?,
+            };
             if let Some(size) = self.image_size {
                 env.enable_cameras(CameraConfig {
                     size,
@@ -691,7 +696,7 @@ impl Worker {
             Ok(env)
         })();
         let build_s = built_at.elapsed().as_secs_f64();
-        match env {
+        let mut rec = match env {
             Ok(mut env) => {
                 let mut lines = Trace::default();
                 // A video that cannot be made is said on stderr; the episode's result stands.
@@ -748,7 +753,9 @@ impl Worker {
                 run.perception,
                 e.to_string(),
             ),
-        }
+        };
+        rec.liberoplus = liberoplus.record(ep);
+        rec
     }
 }
 

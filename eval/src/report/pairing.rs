@@ -21,7 +21,11 @@ impl Pair<'_> {
     /// Perturbation category (the same in both arms, checked).
     #[must_use]
     pub fn category(&self) -> &str {
-        &self.baseline.category
+        // A LIBERO-plus variant that is not LIBERO-plus's own episode is counted in a row of its own.
+        match &self.baseline.liberoplus {
+            Some(l) if !l.exact => &l.row,
+            _ => &self.baseline.category,
+        }
     }
 
     /// Baseline failed, ProbeAct succeeded (McNemar's b).
