@@ -167,7 +167,8 @@ pub struct Episode {
     pub level: u8,
     /// The episode's seed (fixture placement and every random draw of the perturbation).
     pub seed: u64,
-    /// The concrete perturbation (`none` for a LIBERO-plus variant, whose own files define it).
+    /// The concrete perturbation (`none` for a LIBERO-plus variant, whose own files define it, or the
+    /// rule-drawn substitute of its category when its assets are not installed).
     pub perturbation: Perturbation,
     /// The LIBERO-plus variant this episode runs (`crate::liberoplus`); absent in manifests of rule-drawn
     /// perturbations and in files written before it existed.
