@@ -39,6 +39,9 @@ pub struct RunConfig {
     pub perception: PerceptionSource,
     /// Give the chain the true pick object for the ρ_clear flush (the paper's flush rule; default true).
     pub privileged_flush_target: bool,
+    /// With oracle perception: Gaussian noise on the true positions, σ per axis in metres
+    /// ([`probeact_loop::OracleNoise`], seeded by the episode's seed; default none).
+    pub oracle_noise_m: Option<f64>,
 }
 
 impl Default for RunConfig {
@@ -49,6 +52,7 @@ impl Default for RunConfig {
             probe_layer: 0,
             perception: PerceptionSource::Probe,
             privileged_flush_target: true,
+            oracle_noise_m: None,
         }
     }
 }
@@ -134,6 +138,10 @@ where
         actions_per_query: config.actions_per_query,
         max_steps,
     });
+    rec.oracle_noise_m = config
+        .oracle_noise_m
+        .filter(|_| config.perception == PerceptionSource::Oracle);
+    rec.privileged_flush_target = Some(config.privileged_flush_target);
     let timing0 = env.timing();
     let loop_config = probeact_loop::EpisodeConfig {
         wait_actions: NUM_WAIT_ACTIONS,
@@ -143,6 +151,14 @@ where
         perception: config.perception,
         privileged_policy: true,
         privileged_flush_target: config.privileged_flush_target,
+        oracle_noise: config
+            .oracle_noise_m
+            .filter(|_| config.perception == PerceptionSource::Oracle)
+            .map(|sigma_m| probeact_loop::OracleNoise {
+                sigma_m,
+                // The same draw in both arms of the pair, another in every episode.
+                seed: probeact_sim_libero::perturb::rng::splitmix64(spec.seed ^ 0x6f72_6163_6c65),
+            }),
     };
     let mut scoring = Scoring {
         rec: &mut rec,

@@ -27,6 +27,9 @@ pub struct PolicyPrint {
     pub image_size: Option<u32>,
     /// Scripted expert: the deliberate grasp offset, metres.
     pub expert_grasp_offset: Option<Vec<f64>>,
+    /// Scripted expert: the memory-trap fault's seed (absent in files written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert_memory_trap: Option<u64>,
 }
 
 /// The protocol of an episode.
@@ -60,6 +63,9 @@ pub struct Fingerprint {
     pub probe_layer: Option<usize>,
     /// The chain's perception.
     pub perception: PerceptionSource,
+    /// Oracle perception: σ per axis, metres, of the noise on the true positions (absent: none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oracle_noise_m: Option<f64>,
     /// The intervention config, every key.
     pub intervention: Value,
     /// The episode protocol.
@@ -192,10 +198,12 @@ pub(crate) fn sample_fingerprint() -> Fingerprint {
             url: None,
             image_size: None,
             expert_grasp_offset: None,
+            expert_memory_trap: None,
         },
         probe_sha256: None,
         probe_layer: None,
         perception: PerceptionSource::Oracle,
+        oracle_noise_m: None,
         intervention: serde_json::json!({"fsm": {"rho_enter": 0.1}, "r_safe": 0.05}),
         protocol: ProtocolPrint {
             actions_per_query: Some(1),

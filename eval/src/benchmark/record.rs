@@ -187,6 +187,14 @@ pub struct EpisodeRecord {
     /// the suite's limit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub protocol: Option<ProtocolRecord>,
+    /// Oracle perception only: σ per axis, metres, of the Gaussian noise on the true positions (absent:
+    /// none, or a record written before it existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub oracle_noise_m: Option<f64>,
+    /// Whether the ρ_clear flush was given the simulator's true pick object (the paper's §3.4; absent in
+    /// records written before it was recorded, which all had it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub privileged_flush_target: Option<bool>,
     /// Where its time went (absent in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub timing: Option<EpisodeTiming>,
@@ -289,6 +297,8 @@ impl EpisodeRecord {
             policy_us: 0.0,
             renderer: None,
             protocol: None,
+            oracle_noise_m: None,
+            privileged_flush_target: None,
             timing: None,
             liberoplus: None,
         }

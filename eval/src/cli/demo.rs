@@ -13,6 +13,8 @@ use super::eval_cmd::{self, EvalArgs, PolicyArgs, PolicyKind};
 use super::report::{self, ReportArgs};
 use crate::error::EvalError;
 
+pub mod positive_control;
+
 /// The shipped policy weights in the checkout this binary was compiled from (f16, see
 /// `eval/weights/bc_spatial.safetensors.manifest.json`). For tests and `video`; `demo` finds the file at run
 /// time ([`find_shipped`]), so a binary copied elsewhere does not reach back into its build tree.
@@ -86,7 +88,7 @@ fn not_found(name: &str, flag: &str, from_env: bool, looked: &[PathBuf]) -> Stri
 /// Options of `demo`.
 #[derive(Debug, Clone, Args)]
 pub struct DemoArgs {
-    /// Episodes per category (camera, robot_init, none).
+    /// Episodes per category (camera, robot_init, none); 0 runs only the positive control.
     #[arg(long, default_value_t = 1)]
     pub per_category: usize,
     /// Worker threads.
@@ -123,6 +125,10 @@ pub struct DemoArgs {
     /// need retries that the 220-step spatial limit does not leave room for).
     #[arg(long)]
     pub max_steps: Option<usize>,
+    /// Then the positive control: the memory-trap expert on this many fixed tuning-split episodes, both arms,
+    /// with what happened said in words (`OUT/positive-control/what-happened.md`; 0 skips it).
+    #[arg(long, default_value_t = 1)]
+    pub positive_control: usize,
 }
 
 /// The demo's episodes: `per_category` each of nominal, camera and robot-init on libero_spatial, the three
@@ -166,6 +172,19 @@ pub fn demo_manifest(paths: &DataPaths, per_category: usize) -> Result<Manifest,
 
 /// Runs the demo (the report prints its Markdown) and returns that Markdown.
 pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
+    if args.per_category == 0 {
+        if args.positive_control == 0 {
+            return Err(EvalError::Config {
+                field: "--per-category".into(),
+                reason: "0 episodes per category and --positive-control 0: nothing to run".into(),
+            });
+        }
+        return positive_control::run(
+            &positive_control::out_dir(&args.out),
+            args.positive_control,
+            args.jobs,
+        );
+    }
     let missing = |p: &Path, what: &str| {
         EvalError::Config {
         field: what.into(),
@@ -246,7 +265,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         manifest: manifest_path,
         policy: PolicyArgs {
             weights,
-            expert_grasp_offset: expert.then(|| {
+            expert_grasp_offset: (expert && args.policy.expert_memory_trap.is_none()).then(|| {
                 args.policy
                     .expert_grasp_offset
                     .clone()
@@ -256,6 +275,8 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         },
         probe,
         oracle,
+        oracle_noise: None,
+        no_privileged_flush: false,
         probe_layer: args.probe_layer,
         config: None,
         arms: vec!["baseline".into(), "probeact".into()],
@@ -280,7 +301,15 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         mixed_renderers: false,
         videos: None,
     })?;
-    Ok(md)
+    if args.positive_control == 0 {
+        return Ok(md);
+    }
+    let pc = positive_control::run(
+        &positive_control::out_dir(&args.out),
+        args.positive_control,
+        args.jobs,
+    )?;
+    Ok(format!("{md}\n{pc}"))
 }
 
 #[cfg(test)]

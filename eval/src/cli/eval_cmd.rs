@@ -116,6 +116,14 @@ pub struct EvalArgs {
     /// Hidden-state layer the probe reads (default: the layer the probe file records; given, it must agree).
     #[arg(long)]
     pub probe_layer: Option<usize>,
+    /// With `--oracle`: corrupt the true positions by Gaussian noise, σ per axis in metres, drawn anew every
+    /// query from a generator seeded by the episode (a model of a probe's error; σ = median error / 1.538).
+    #[arg(long, requires = "oracle", value_parser = non_negative_metres)]
+    pub oracle_noise: Option<f64>,
+    /// Do not give the chain the simulator's true pick object for the ρ_clear flush (the paper's §3.4 does):
+    /// then there is no ρ_clear flush, and zones are cleared only by a placement or a new subtask.
+    #[arg(long)]
+    pub no_privileged_flush: bool,
     /// Intervention config (TOML; `probeact config --defaults` prints every key).
     #[arg(long)]
     pub config: Option<PathBuf>,
@@ -307,10 +315,15 @@ fn fingerprint(
                 PolicyKind::Expert => args.policy.expert_grasp_offset.clone(),
                 _ => None,
             },
+            expert_memory_trap: match args.policy.policy {
+                PolicyKind::Expert => args.policy.expert_memory_trap,
+                _ => None,
+            },
         },
         probe_sha256,
         probe_layer: (perception == PerceptionSource::Probe).then_some(probe_layer),
         perception,
+        oracle_noise_m: run.oracle_noise_m,
         intervention: serde_json::to_value(config).map_err(|e| EvalError::Config {
             field: "--config".into(),
             reason: format!("cannot record the config: {e}"),
@@ -327,6 +340,15 @@ fn fingerprint(
         mujoco: header::mujoco_version(),
         libtorch: header::libtorch_version(),
     })
+}
+
+/// `--oracle-noise`: a finite σ ≥ 0, metres.
+fn non_negative_metres(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(v) => Err(format!("{v} is not a finite number >= 0")),
+        Err(e) => Err(format!("{s:?}: {e}")),
+    }
 }
 
 /// Checks the options that have no meaning at zero.
@@ -462,7 +484,8 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
         actions_per_query: args.actions_per_query,
         probe_layer,
         perception,
-        privileged_flush_target: true,
+        privileged_flush_target: !args.no_privileged_flush,
+        oracle_noise_m: args.oracle_noise,
     };
     // One policy built here, before anything is written: a bad weight file or remote config fails now.
     let image_size = Worker::new(args, &config, 1, hidden_layers.clone())?.image_size;

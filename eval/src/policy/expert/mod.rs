@@ -124,6 +124,19 @@ impl ScriptedExpert {
         self.trap.point.filter(|_| !self.trap.escaped)
     }
 
+    /// Memory trap: a phase that timed out more than 1.5 cm short of `waypoint` on the way to the memorised
+    /// point is a failure to make progress too, so the expert gives up on the point rather than closing
+    /// wherever the timeout found it (a hand sliding around a barrier keeps gaining a few millimetres, and
+    /// before this rule the timeout closed it beside the zone; the chain issue's tuning run, 2026-12-20).
+    fn trap_timed_out(&mut self, ee: Point3<f64>, waypoint: Point3<f64>) -> bool {
+        if self.memorised_point().is_none() || (ee - waypoint).norm() <= 0.015 {
+            return false;
+        }
+        self.trap.escaped = true;
+        self.trap.escapes += 1;
+        true
+    }
+
     /// Memory trap: counts an action without progress towards `waypoint`; true once the expert gives up on
     /// the memorised point (then the pick is planned again, on the object).
     fn trap_stalled(&mut self, ee: Point3<f64>, waypoint: Point3<f64>) -> bool {
@@ -319,7 +332,7 @@ impl ScriptedExpert {
                 } else {
                     pre
                 };
-                if self.trap_stalled(ee, wp) {
+                if self.trap_stalled(ee, wp) || (timed_out && self.trap_timed_out(ee, pre)) {
                     self.goto(Phase::Approach);
                     return Ok(self.hold(ee, r_cur, r_ref, -1.0));
                 }
@@ -334,7 +347,7 @@ impl ScriptedExpert {
             }
             Phase::Descend => {
                 let g = self.grasp_point(&obj);
-                if self.trap_stalled(ee, g) {
+                if self.trap_stalled(ee, g) || (timed_out && self.trap_timed_out(ee, g)) {
                     self.goto(Phase::Approach);
                     return Ok(self.hold(ee, r_cur, r_ref, -1.0));
                 }
