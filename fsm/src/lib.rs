@@ -32,6 +32,13 @@
 //!   not near a placed object, not the just-failed target until the end-effector backed away by ρ_exit*).
 //!   Records the target id, `p_enter` and `z_enter`. *Until the fingers close, the target follows the
 //!   end-effector to a neighbour that is nearer by `retarget_margin`.
+//! - **Closing entry** (*, off by default: [`FsmConfig::close_enter_radius`]): the fingers begin to close
+//!   with no eligible object within ρ_enter but one within `close_enter_radius` → Grasping on it, left only
+//!   beyond the entry distance plus the ρ_exit − ρ_enter hysteresis. A grasp closed on empty air beside a
+//!   memorised spot farther than ρ_enter from the object is otherwise never judged. With
+//!   [`FsmConfig::rearm_on_reopen`], a failed target is re-armed as soon as the fingers reopen, so a repeat
+//!   at the same spot is reported too (the escalation needs it to make a zone). The chain issue's positive
+//!   control measured both (`results/positive-control-2026-12-20/`).
 //! - **Closure** (*): the fingers count as closing once `q` is `close_delta` below the widest width seen
 //!   since entering; that frame's end-effector position is the *grasp point*. The lift is measured from the
 //!   lowest end-effector height since closure (the paper's `z_enter` is taken at entry, up to ρ_enter above
@@ -70,7 +77,7 @@
 //! ([`synth`]): a clean pick-and-place (GraspConfirmed then Placed, nothing else; also by the bowl's
 //! 3.3 mm rim), hard and soft empty grasps, a mid-transport drop, a premature release, each clean and under
 //! the design noise; noise alone near objects triggers nothing. `tests/properties.rs`: no event while the end-effector stays farther than
-//! ρ_enter from every object, whatever the gripper does.
+//! ρ_enter from every object, whatever the gripper does (with the defaults, closing entry off).
 //!
 //! The generator is a public module of the crate, not a file that the tests and the benchmark each include
 //! by path: integration tests and benches link only the library, so code they share lives in it. Of the

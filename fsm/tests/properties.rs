@@ -36,10 +36,16 @@ proptest! {
         start in (-0.6..0.6f64, -0.6..0.6f64, 0.9..1.4f64),
         steps in prop::collection::vec((arm_step(), prop::collection::vec(-0.005..0.005f64, 18)), 1..120),
         blacklist_first in any::<bool>(),
+        closing_entry in prop::option::of((0.10..0.30f64, any::<bool>())),
     ) {
-        let rho = FsmConfig::default().rho_enter;
+        // With closing entry on (radius R), the same holds beyond max(ρ_enter, R): the gate only widens.
+        let config = match closing_entry {
+            Some((r, rearm)) => FsmConfig { close_enter_radius: r, rearm_on_reopen: rearm, ..FsmConfig::default() },
+            None => FsmConfig::default(),
+        };
+        let rho = config.rho_enter.max(config.close_enter_radius);
         let mut ee = Point3::new(start.0, start.1, start.2);
-        let mut fsm = KinematicFsm::default();
+        let mut fsm = KinematicFsm::new(config).unwrap();
         if blacklist_first {
             fsm.set_blacklist([0]);
         }
