@@ -20,8 +20,9 @@ fn the_memory_trap_expert_is_rescued_by_a_zone_at_its_memorised_point() {
     let (b, p) = (arm(Arm::Baseline), arm(Arm::Probeact));
     assert!(!b.success && b.attempts.iter().all(|a| !a.lifted), "{b:?}");
     assert_eq!(
-        b.intervention.changed_steps, 0,
-        "the baseline executes the policy's actions"
+        b.attempts.len(),
+        3,
+        "the expert's three attempts, all at its memorised point"
     );
     assert!(p.success, "{p:?}");
     assert!(!p.zones.is_empty(), "a zone at the memorised point");
