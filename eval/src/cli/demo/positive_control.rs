@@ -191,14 +191,12 @@ pub fn narrate(records: &[EpisodeRecord]) -> String {
             line.push(';');
         }
         let i = &p.intervention;
-        let filter_changed = i.changed_steps.saturating_sub(i.push_back_steps);
         let _ = write!(
             line,
-            " the chain changed {} of the expert's steps ({} push-back steps; the barrier filter changed {} of the \
-             {} steps it saw, by at most {:.2} action units); {}.",
+            " the chain changed {} of the expert's steps ({} push-back steps, {} steps through the barrier \
+             filter; largest correction {:.2} action units); {}.",
             i.changed_steps,
             i.push_back_steps,
-            filter_changed,
             i.filtered_steps,
             i.correction_max,
             outcome(p)
@@ -284,7 +282,10 @@ mod tests {
             "{md}"
         );
         assert!(md.contains("18.0 cm from the object"), "{md}");
-        assert!(md.contains("changed 28 of the 80 steps"), "{md}");
+        assert!(
+            md.contains("changed 40 of the expert's steps (12 push-back steps, 80 steps through"),
+            "{md}"
+        );
         assert!(md.contains("failed at the 600-step limit"), "{md}");
         assert!(md.contains("- rescued."), "{md}");
     }
