@@ -263,6 +263,80 @@ pub fn intervention_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
     t
 }
 
+/// Failure-repeat distances per arm: for every failure report after an episode's first, the distance to the
+/// nearest earlier failure report of the same episode (the escalation's test: a repeat is a failure within
+/// `repeat_radius` of one it remembers). The data the "same region" radius is chosen on.
+#[must_use]
+pub fn repeat_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {
+    let mut t = Table::new(
+        "repeats",
+        "Failure repeats: distance to the nearest earlier failure of the episode",
+        &[
+            "arm",
+            "episodes",
+            "episodes ≥ 2 failures",
+            "later failures",
+            "median cm",
+            "p10 cm",
+            "p90 cm",
+            "max cm",
+            "≤ 3 cm",
+            "≤ 5 cm",
+            "≤ 10 cm",
+        ],
+    );
+    for (arm, recs) in arms {
+        let mut d_cm = Vec::new();
+        let mut multi = 0;
+        for r in recs.iter() {
+            let spots: Vec<_> = r
+                .events
+                .iter()
+                .filter_map(|(_, e)| e.failure_location())
+                .collect();
+            if spots.len() >= 2 {
+                multi += 1;
+            }
+            for (i, p) in spots.iter().enumerate().skip(1) {
+                let nearest = spots[..i]
+                    .iter()
+                    .map(|q| (p - q).norm())
+                    .fold(f64::INFINITY, f64::min);
+                d_cm.push(100.0 * nearest);
+            }
+        }
+        d_cm.sort_by(f64::total_cmp);
+        let q = |f: f64| {
+            (!d_cm.is_empty()).then(|| d_cm[((d_cm.len() - 1) as f64 * f).round() as usize])
+        };
+        let within = |cm: f64| {
+            let n = d_cm.iter().filter(|d| **d <= cm).count();
+            if d_cm.is_empty() {
+                "–".to_string()
+            } else {
+                format!("{n} ({} %)", pct(n as f64 / d_cm.len() as f64))
+            }
+        };
+        t.row(vec![
+            arm.name().into(),
+            recs.len().to_string(),
+            multi.to_string(),
+            d_cm.len().to_string(),
+            opt(median(&d_cm), 1),
+            opt(q(0.1), 1),
+            opt(q(0.9), 1),
+            opt(d_cm.last().copied(), 1),
+            within(3.0),
+            within(5.0),
+            within(10.0),
+        ]);
+    }
+    t.note("Failures: hard and soft empty grasps at their grasp points, drops where they happened (the points the escalation uses).");
+    t.note("Every earlier failure of the episode counts, also one a ρ_clear flush has since forgotten. The run's repeat radius and r_safe are in its fingerprint (first line of the records).");
+    t.note("Baseline arm: the passive chain's reports on the policy's own attempts; ProbeAct arm: attempts already bent by zones.");
+    t
+}
+
 /// Chain overhead per control step against the policy's own time, per arm.
 #[must_use]
 pub fn overhead_table(arms: &[(Arm, &[&EpisodeRecord])]) -> Table {

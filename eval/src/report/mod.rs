@@ -158,6 +158,7 @@ pub fn report_with(
         success::table4(&paired),
         chain::detection_table(&arms),
         chain::intervention_table(&arms),
+        chain::repeat_table(&arms),
         success::broken_table(&paired, |r| attribution::attribute(r, &options.attribution)),
         attr,
         chain::overhead_table(&arms),

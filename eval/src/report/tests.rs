@@ -354,6 +354,7 @@ fn synthetic_report_writes_every_file_with_the_same_numbers() {
         "table4.csv",
         "detection.csv",
         "intervention.csv",
+        "repeats.csv",
         "broken.csv",
         "attribution.csv",
         "attribution_episodes.csv",
@@ -396,4 +397,58 @@ fn synthetic_report_writes_every_file_with_the_same_numbers() {
         "{broken}"
     );
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Repeat distances by hand: failures at x = 0, 2 cm, 20 cm and a placement in between (not a failure);
+/// the later failures' nearest earlier ones are 2 cm and 18 cm. A second episode with one failure adds none.
+#[test]
+fn repeat_table_measures_the_nearest_earlier_failure() {
+    use super::chain::repeat_table;
+    let at = |x: f64| Point3::new(x, 0.0, 0.9);
+    let hard = |x| Event::HardEmptyGrasp {
+        at: at(x),
+        target_id: 1,
+        target_at: at(0.5),
+        ee: at(x),
+    };
+    let mut r = synthetic(1, Arm::Probeact, "camera", false);
+    r.events = vec![
+        (10, hard(0.0)),
+        (
+            20,
+            Event::Placed {
+                at: at(0.01),
+                target_id: 1,
+                ee: at(0.01),
+            },
+        ),
+        (30, hard(0.02)),
+        (
+            40,
+            Event::Drop {
+                at: at(0.20),
+                target_id: 1,
+                object_at: at(0.2),
+                cause: probeact_fsm::DropCause::GripperCollapse,
+            },
+        ),
+    ];
+    let mut one = synthetic(2, Arm::Probeact, "camera", false);
+    one.events = vec![(10, hard(0.3))];
+    let recs = [&r, &one];
+    let t = repeat_table(&[(Arm::Probeact, &recs[..])]);
+    let csv = t.to_csv();
+    let row = csv.lines().nth(1).unwrap();
+    // arm, episodes, ≥ 2 failures, later failures, median (2, 18 → 10), p10 (index round(0.1) = 0: 2),
+    // p90 (index round(0.9) = 1: 18), max 18, ≤ 3 cm 1 of 2, ≤ 5 cm 1, ≤ 10 cm 1.
+    assert_eq!(
+        row, "probeact,2,1,2,10.0,2.0,18.0,18.0,1 (50.0 %),1 (50.0 %),1 (50.0 %)",
+        "{csv}"
+    );
+    let empty = repeat_table(&[(Arm::Baseline, &[][..])]);
+    assert!(
+        empty.to_csv().lines().nth(1).unwrap().ends_with(",–,–,–"),
+        "{}",
+        empty.to_csv()
+    );
 }
