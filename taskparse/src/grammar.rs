@@ -130,6 +130,7 @@ pub(crate) fn split_clauses(tokens: &[String]) -> Vec<Vec<String>> {
 fn is_start_filler(words: &[&str], i: usize) -> bool {
     is_filler(words[i])
         || is_opener(words[i])
+        || crate::frame::is_leadin(words[i])
         || (words[i] == "after" && words.get(i + 1) == Some(&"that"))
 }
 
@@ -148,7 +149,14 @@ pub(crate) fn parse_clause(
     max_count: usize,
 ) -> Result<Option<Clause>, ParseError> {
     let mut words: Vec<&str> = tokens.iter().map(String::as_str).collect();
-    if words.contains(&"or") {
+    // `the bowl or the mug` offers a choice; an `or` inside a description (`used for soup or cereal`) does not.
+    let choice = words.windows(2).any(|w| {
+        w[0] == "or"
+            && (crate::lexicon::is_possessive_or_determiner(w[1])
+                || matches!(w[1], "it" | "them")
+                || crate::lexicon::quantifier(w[1]).is_some())
+    });
+    if choice || words.last() == Some(&"or") {
         return Err(ParseError::Disjunction { clause: index });
     }
     let mut start = 0;
@@ -173,6 +181,7 @@ pub(crate) fn parse_clause(
         at: verb_len,
         clause: index,
         kind,
+        in_modifier: false,
     };
     let mut particle: Option<Action> = None;
     if let Some(a) = cur.peek().and_then(|w| particle_action(kind, w)) {

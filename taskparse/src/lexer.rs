@@ -5,7 +5,9 @@
 //! (commas, and sentence ends `. ; : ! ?`). Possessives are rewritten into `of` phrases, so
 //! `the cabinet’s middle drawer` reads exactly like `the middle drawer of the cabinet`.
 
-use crate::lexicon::{is_conjunction, is_determiner, prep_at, verb_at};
+use crate::lexicon::{
+    contraction, is_conjunction, is_determiner, is_relative_filler, prep_at, verb_at,
+};
 
 /// The comma token.
 pub(crate) const COMMA: &str = ",";
@@ -44,7 +46,44 @@ pub(crate) fn tokenize(input: &str) -> Vec<String> {
         }
     }
     flush(&mut word, &mut tokens);
-    rewrite_possessives(tokens)
+    reduce_relatives(rewrite_possessives(tokens))
+}
+
+/// `the bowl that is on the box`, `the dish located next to the plate`, `the bowl you will find in the drawer`
+/// → `the bowl on the box` …: the words between a noun and its qualifying preposition go; `used to`/`meant to`
+/// (a purpose) becomes `for`, so that `to` is not read as a destination.
+fn reduce_relatives(mut tokens: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i < tokens.len() {
+        let words: Vec<&str> = tokens.iter().map(String::as_str).collect();
+        if matches!(words[i - 1], "used" | "meant" | "designed" | "intended") && words[i] == "to" {
+            tokens[i] = "for".to_string();
+            i += 1;
+            continue;
+        }
+        let mut j = i;
+        let you_find = matches!(words[i], "you" | "we")
+            && words
+                .get(i + 1)
+                .is_some_and(|w| matches!(*w, "will" | "can" | "may" | "should"))
+            && words
+                .get(i + 2)
+                .is_some_and(|w| matches!(*w, "find" | "see"));
+        if you_find {
+            j = i + 3;
+        }
+        // A copula alone is the statement's (`the bottle is on the rack`); after `that`/`which` it is a relative.
+        let copula_first = matches!(words[i], "is" | "are" | "sits" | "rests" | "lies");
+        while !copula_first && j < words.len() && is_relative_filler(words[j]) {
+            j += 1;
+        }
+        let after_noun = !matches!(words[i - 1], COMMA | STOP) && !is_determiner(words[i - 1]);
+        if j > i && after_noun && prep_at(&words[j..]).is_some() {
+            tokens.drain(i..j);
+        }
+        i += 1;
+    }
+    tokens
 }
 
 fn flush(word: &mut String, tokens: &mut Vec<String>) {
@@ -52,6 +91,10 @@ fn flush(word: &mut String, tokens: &mut Vec<String>) {
         return;
     }
     let w = std::mem::take(word);
+    if let Some(words) = contraction(&w) {
+        tokens.extend(words.iter().map(|w| w.to_string()));
+        return;
+    }
     match w.strip_suffix(POSSESSIVE) {
         Some(stem) if !stem.is_empty() => {
             tokens.push(stem.to_string());
@@ -120,7 +163,7 @@ mod tests {
     #[test]
     fn keeps_inner_hyphens_and_apostrophes() {
         assert_eq!(toks("yellow-white mug"), ["yellow-white", "mug"]);
-        assert_eq!(toks("-dash- don't"), ["dash", "don't"]);
+        assert_eq!(toks("-dash- o'clock"), ["dash", "o'clock"]);
     }
 
     #[test]
@@ -135,5 +178,35 @@ mod tests {
         );
         // Nothing possessed: the marker is dropped.
         assert_eq!(toks("the robot's"), ["the", "robot"]);
+    }
+
+    #[test]
+    fn contractions_read_with_or_without_apostrophes() {
+        assert_eq!(toks("youll find it"), ["you", "will", "find", "it"]);
+        assert_eq!(toks("you'll find it"), ["you", "will", "find", "it"]);
+        assert_eq!(toks("Don't spill"), ["dont", "spill"]);
+        assert_eq!(toks("dont spill"), ["dont", "spill"]);
+    }
+
+    #[test]
+    fn reduced_relatives_leave_the_qualifier() {
+        assert_eq!(
+            toks("the bowl thats on the box"),
+            ["the", "bowl", "on", "the", "box"]
+        );
+        assert_eq!(
+            toks("the dish located next to the plate"),
+            ["the", "dish", "next", "to", "the", "plate"]
+        );
+        assert_eq!(
+            toks("the bowl youll find in the drawer"),
+            ["the", "bowl", "in", "the", "drawer"]
+        );
+        assert_eq!(
+            toks("the jar used to store salt"),
+            ["the", "jar", "used", "for", "store", "salt"]
+        );
+        // Without a preposition after them they stay: `is` is the grammar's to read.
+        assert_eq!(toks("the bowl is open"), ["the", "bowl", "is", "open"]);
     }
 }

@@ -34,24 +34,47 @@ pub(crate) enum VerbKind {
     Slide,
 }
 
-/// The verb at the start of `words`: its kind and how many words it took (particles included).
-pub(crate) fn verb_at(words: &[&str]) -> Option<(VerbKind, usize)> {
+/// The kind of a verb's base form, if it is one this parser knows.
+fn verb_kind(word: &str) -> Option<VerbKind> {
     use Action::*;
-    let first = *words.first()?;
-    let next = words.get(1).copied();
-    let kind = match first {
+    Some(match word {
         "put" | "place" | "set" | "stack" | "move" | "drop" | "insert" | "transfer" | "bring"
-        | "lay" | "deposit" | "load" | "relocate" | "carry" => VerbKind::Fixed(Transfer),
+        | "lay" | "deposit" | "load" | "relocate" | "carry" | "position" | "station" | "settle"
+        | "add" | "store" | "arrange" | "return" | "situate" | "shift" => VerbKind::Fixed(Transfer),
         "pick" | "grab" | "take" | "lift" | "grasp" | "get" | "fetch" | "retrieve" | "collect"
         | "raise" | "seize" => VerbKind::Fixed(Acquire),
         "push" | "slide" | "shove" | "nudge" | "pull" | "drag" => VerbKind::Slide,
         "open" => VerbKind::Fixed(Open),
-        "close" | "shut" => VerbKind::Fixed(Close),
+        "close" | "shut" | "seal" => VerbKind::Fixed(Close),
         "turn" | "switch" | "flip" | "power" => VerbKind::OnOff,
         "activate" | "ignite" => VerbKind::Fixed(TurnOn),
         "deactivate" => VerbKind::Fixed(TurnOff),
         _ => return None,
+    })
+}
+
+/// The base forms an `-ing` word may come from, by spelling rules: `picking` → `pick`, `placing` → `place`,
+/// `putting` → `put` (a doubled final consonant is undoubled).
+pub(crate) fn gerund_stems(word: &str) -> Vec<String> {
+    let Some(stem) = word.strip_suffix("ing").filter(|s| s.len() >= 2) else {
+        return Vec::new();
     };
+    let mut out = vec![stem.to_string(), format!("{stem}e")];
+    let b = stem.as_bytes();
+    if b.len() >= 3 && b[b.len() - 1] == b[b.len() - 2] {
+        out.push(stem[..stem.len() - 1].to_string());
+    }
+    out
+}
+
+/// The verb at the start of `words`: its kind and how many words it took (particles included). A gerund counts
+/// as its verb (`would you mind picking up …`, `… and placing it in the basket`).
+pub(crate) fn verb_at(words: &[&str]) -> Option<(VerbKind, usize)> {
+    use Action::*;
+    let first = *words.first()?;
+    let next = words.get(1).copied();
+    let kind =
+        verb_kind(first).or_else(|| gerund_stems(first).iter().find_map(|s| verb_kind(s)))?;
     // `close to` is a preposition, not the verb; the caller only asks at clause starts, where it cannot be.
     let particle = match (kind, next) {
         (VerbKind::Fixed(Acquire), Some("up" | "out")) => 1,
@@ -69,6 +92,8 @@ pub(crate) fn particle_action(kind: VerbKind, word: &str) -> Option<Action> {
         (VerbKind::OnOff, "off") => Some(Action::TurnOff),
         (VerbKind::Slide, "open") => Some(Action::Open),
         (VerbKind::Slide, "closed" | "shut") => Some(Action::Close),
+        // `pull out the drawer`, `slide out the compartment`.
+        (VerbKind::Slide, "out") => Some(Action::Open),
         _ => None,
     }
 }
@@ -89,6 +114,9 @@ pub(crate) enum PrepKind {
     At,
     /// `with`: an attribute qualifier.
     With,
+    /// `for`: a purpose or beneficiary (`for me`, `for carrying items`), which names no place and is left out of
+    /// the plan's phrases.
+    Purpose,
 }
 
 /// A recognised preposition.
@@ -125,13 +153,17 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         len,
     };
     // `(to|on|at|in) [the] <direction> [side] of`, and the elided `to [the] <direction>`.
-    if matches!(w(0), "to" | "on" | "at" | "in") {
+    if matches!(w(0), "to" | "on" | "at" | "in" | "toward" | "towards") {
         let det = usize::from(w(1) == "the");
         if let Some(r) = dir_relation(w(1 + det)) {
             let side = usize::from(w(2 + det) == "side");
             let in_front = w(0) == "in" && w(1) == "front";
             if w(2 + det + side) == "of" && (w(0) != "in" || in_front) {
-                return Some(rel(r, 3 + det + side, w(0) == "to"));
+                return Some(rel(
+                    r,
+                    3 + det + side,
+                    matches!(w(0), "to" | "toward" | "towards"),
+                ));
             }
             if w(0) == "to" && ends_phrase(words, 2 + det + side) {
                 return Some(Prep {
@@ -156,7 +188,7 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         return Some(rel(Relation::Behind, 3, false));
     }
     let two = match (w(0), w(1)) {
-        ("next" | "close", "to") => Some(rel(Relation::Near, 2, false)),
+        ("next" | "close" | "adjacent", "to") => Some(rel(Relation::Near, 2, false)),
         ("inside", "of") => Some(rel(Relation::In, 2, false)),
         ("on", "to") => Some(rel(Relation::On, 2, true)),
         ("out" | "off", "of") => Some(Prep {
@@ -182,7 +214,7 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         "atop" => one(PrepKind::Rel(Relation::OnTop), false),
         "behind" => one(PrepKind::Rel(Relation::Behind), false),
         "beside" | "near" | "by" | "alongside" => one(PrepKind::Rel(Relation::Near), false),
-        "between" => one(PrepKind::Rel(Relation::Between), false),
+        "between" | "amid" | "amidst" | "among" => one(PrepKind::Rel(Relation::Between), false),
         "into" => one(PrepKind::Rel(Relation::In), true),
         "in" | "inside" | "within" => one(PrepKind::Rel(Relation::In), false),
         "onto" => one(PrepKind::Rel(Relation::On), true),
@@ -192,6 +224,7 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         "from" | "off" => one(PrepKind::From, false),
         "at" => one(PrepKind::At, false),
         "with" => one(PrepKind::With, false),
+        "for" => one(PrepKind::Purpose, false),
         _ => None,
     }
 }
@@ -217,6 +250,120 @@ pub(crate) fn is_article(word: &str) -> bool {
 /// Determiners skipped at the start of a noun phrase.
 pub(crate) fn is_determiner(word: &str) -> bool {
     is_article(word) || matches!(word, "this" | "that" | "these" | "those")
+}
+
+/// Determiners and possessives: a verb right after one is a noun (`the set`, `its place`).
+pub(crate) fn is_possessive_or_determiner(word: &str) -> bool {
+    is_determiner(word)
+        || matches!(
+            word,
+            "its" | "your" | "my" | "our" | "their" | "his" | "her"
+        )
+}
+
+/// Verbs that state where or how something is (`the bowl is on the plate`, `the mug ends up inside`).
+pub(crate) fn is_copula(word: &str) -> bool {
+    matches!(
+        word,
+        "is" | "are" | "be" | "ends" | "end" | "remains" | "stays" | "sits"
+    )
+}
+
+/// Words that open a subordinate clause or an afterthought (`when cooking`, `but leave the bowls`, `so it does
+/// not fall`): what follows them is not a command of the plan.
+pub(crate) fn is_subordinator(word: &str) -> bool {
+    matches!(
+        word,
+        "when"
+            | "while"
+            | "before"
+            | "after"
+            | "once"
+            | "because"
+            | "since"
+            | "so"
+            | "as"
+            | "if"
+            | "unless"
+            | "until"
+            | "without"
+            | "but"
+            | "where"
+            | "whenever"
+            | "though"
+            | "although"
+    )
+}
+
+/// A state word and how many words it spans: `open`/`opened`, `closed`/`shut`, `turned on`, or a bare `on`/`off`
+/// with nothing after it (`the stove is on`; `is on the rack` is a place, not a state).
+pub(crate) fn state_action(word: &str, next: Option<&str>) -> Option<(Action, usize)> {
+    let bare_end = next.is_none_or(|n| is_conjunction(n) || is_filler(n) || n == ",");
+    match (word, next) {
+        ("open" | "opened", _) => Some((Action::Open, 1)),
+        ("closed" | "shut" | "sealed", _) => Some((Action::Close, 1)),
+        ("turned" | "switched", Some("on")) => Some((Action::TurnOn, 2)),
+        ("turned" | "switched", Some("off")) => Some((Action::TurnOff, 2)),
+        ("on", _) if bare_end => Some((Action::TurnOn, 1)),
+        ("off", _) if bare_end => Some((Action::TurnOff, 1)),
+        _ => None,
+    }
+}
+
+/// Contractions written with or without their apostrophe (`thats`, `youll`, `don't`), spelled out; `None` for
+/// any other word. `dont` stays one word: the clause rules read it as a prohibition.
+pub(crate) fn contraction(word: &str) -> Option<&'static [&'static str]> {
+    let bare: String = word.chars().filter(|c| *c != '\'').collect();
+    Some(match bare.as_str() {
+        "thats" => &["that", "is"],
+        "whats" => &["what", "is"],
+        "heres" => &["here", "is"],
+        "theres" => &["there", "is"],
+        "im" => &["i", "am"],
+        "id" => &["i", "would"],
+        "ill" => &["i", "will"],
+        "ive" => &["i", "have"],
+        "youll" => &["you", "will"],
+        "youre" => &["you", "are"],
+        "youve" => &["you", "have"],
+        "youd" => &["you", "would"],
+        "weve" => &["we", "have"],
+        "lets" => &["let", "us"],
+        "isnt" => &["is", "not"],
+        "arent" => &["are", "not"],
+        "cant" => &["can", "not"],
+        "wont" => &["will", "not"],
+        "dont" | "doesnt" | "didnt" => &["dont"],
+        _ if bare != word => return contraction(&bare).or(None),
+        _ => return None,
+    })
+}
+
+/// Words that introduce a reduced relative clause after a noun and say nothing the qualifier after them does not
+/// (`the bowl that is on the box`, `the dish located next to the plate`): dropped when a preposition follows.
+pub(crate) fn is_relative_filler(word: &str) -> bool {
+    matches!(
+        word,
+        "that"
+            | "which"
+            | "who"
+            | "is"
+            | "are"
+            | "located"
+            | "positioned"
+            | "situated"
+            | "sitting"
+            | "resting"
+            | "lying"
+            | "placed"
+            | "found"
+            | "stored"
+            | "kept"
+            | "currently"
+            | "sits"
+            | "rests"
+            | "lies"
+    )
 }
 
 const FILLERS: &str = "please just kindly simply carefully gently slowly quickly again also";

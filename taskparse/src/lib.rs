@@ -81,6 +81,7 @@
 //! - [`ParseError`]: what went wrong and in which clause.
 
 mod error;
+mod frame;
 mod grammar;
 mod lexer;
 mod lexicon;
@@ -108,7 +109,7 @@ pub fn parse(instruction: &str) -> Result<Plan, ParseError> {
             max: MAX_INPUT_BYTES,
         });
     }
-    let tokens = lexer::tokenize(instruction);
+    let tokens = frame::imperative(lexer::tokenize(instruction));
     let mut discourse = resolve::Discourse::new(MAX_STEPS);
     let mut any = false;
     for (index, tokens) in grammar::split_clauses(&tokens).iter().enumerate() {

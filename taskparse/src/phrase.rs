@@ -20,6 +20,31 @@ pub(crate) struct Cursor<'a> {
     pub clause: usize,
     /// The verb's kind, which decides what counts as a particle.
     pub kind: VerbKind,
+    /// Inside a describing phrase (`from cocoa and milk`, `for cooking and spreading`), where a bare `and`
+    /// joins words of the description rather than objects.
+    pub in_modifier: bool,
+}
+
+/// Words after which a noun phrase is a description (`the dessert made of cocoa and milk`, `the can containing
+/// letters and shapes`), so that a bare `and`/`or` continues it.
+fn is_modifier_marker(word: &str) -> bool {
+    matches!(
+        word,
+        "of" | "made"
+            | "used"
+            | "containing"
+            | "featuring"
+            | "holding"
+            | "filled"
+            | "designed"
+            | "meant"
+            | "intended"
+            | "labeled"
+            | "labelled"
+            | "shaped"
+            | "colored"
+            | "coloured"
+    )
 }
 
 impl<'a> Cursor<'a> {
@@ -61,7 +86,9 @@ impl<'a> Cursor<'a> {
         self.skip_determiners();
         let mut words: Vec<String> = Vec::new();
         while let Some(w) = self.peek() {
-            if w == "and" && self.adjective_coordination(&words) {
+            if (w == "and" && self.adjective_coordination(&words))
+                || (matches!(w, "and" | "or") && self.description_coordination(&words, w))
+            {
                 words.push(w.to_string());
                 self.at += 1;
                 continue;
@@ -92,6 +119,25 @@ impl<'a> Cursor<'a> {
             words.pop();
         }
         words
+    }
+
+    /// `made of cocoa and milk`, `soup or cereal`: a bare word after the conjunction continues a description;
+    /// a determiner, pronoun, quantifier, verb or preposition after it starts something else.
+    fn description_coordination(&self, so_far: &[String], conj: &str) -> bool {
+        let Some(next) = self.words.get(self.at + 1).copied() else {
+            return false;
+        };
+        let bare = next != COMMA
+            && !is_determiner(next)
+            && !crate::lexicon::is_possessive_or_determiner(next)
+            && quantifier(next).is_none()
+            && !matches!(next, "it" | "them" | "they" | "not")
+            && !is_conjunction(next)
+            && crate::lexicon::verb_at(&self.words[self.at + 1..]).is_none()
+            && prep_at(&self.words[self.at + 1..]).is_none();
+        let describing =
+            conj == "or" || self.in_modifier || so_far.iter().any(|w| is_modifier_marker(w));
+        !so_far.is_empty() && bare && describing
     }
 
     /// `yellow and white mug`: everything so far is a coordinable adjective, so is the word after `and`, and a
@@ -137,7 +183,11 @@ impl<'a> Cursor<'a> {
                 .map(|w| w.to_string())
                 .collect();
             self.at += prep.len;
+            let describing = !matches!(prep.kind, PrepKind::Rel(_));
+            let outer = self.in_modifier;
+            self.in_modifier = outer || describing;
             let land = self.landmark(prep);
+            self.in_modifier = outer;
             pps.push(Pp {
                 prep,
                 text,

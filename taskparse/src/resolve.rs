@@ -15,7 +15,7 @@
 
 use crate::error::ParseError;
 use crate::grammar::{Clause, Head, Item, Landmark, Pp};
-use crate::lexicon::{is_part_noun, Action};
+use crate::lexicon::{is_part_noun, Action, PrepKind};
 use crate::plan::{Relation, Step};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -160,7 +160,20 @@ impl Discourse {
         clause: usize,
     ) -> Result<String, ParseError> {
         let mut text = base;
-        for pp in quals {
+        // `the dish used for eating`: without its purpose, `used` qualifies nothing.
+        if quals
+            .first()
+            .is_some_and(|p| p.prep.kind == PrepKind::Purpose)
+        {
+            while let Some((head, last)) = text.rsplit_once(' ') {
+                if !matches!(last, "used" | "designed" | "meant" | "intended" | "made") {
+                    break;
+                }
+                text = head.to_string();
+            }
+        }
+        // A purpose (`for me`, `for carrying items`) names no place; the phrase is the same without it.
+        for pp in quals.iter().filter(|p| p.prep.kind != PrepKind::Purpose) {
             text.push(' ');
             text.push_str(&pp.text.join(" "));
             // `… to the right` as a qualifier names no landmark, and needs none.

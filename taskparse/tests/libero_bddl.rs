@@ -10,9 +10,9 @@ mod support;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
-use probeact_taskparse::{parse, Step};
-use support::names::matches;
-use support::sexpr::{problem, Atom, Problem};
+use probeact_taskparse::parse;
+use support::agreement::check;
+use support::sexpr::{problem, Problem};
 
 /// The five LIBERO suites: every file must agree unless it is a named exception.
 const CORE: &[&str] = &[
@@ -115,127 +115,6 @@ fn load() -> Vec<(String, String, Problem)> {
         root.display()
     );
     out
-}
-
-/// Finds an injective assignment of `left` items to `right` items under `ok`, by backtracking (n ≤ 4 here).
-fn assign(n_left: usize, n_right: usize, ok: &dyn Fn(usize, usize) -> bool) -> Option<Vec<usize>> {
-    fn go(
-        i: usize,
-        n: usize,
-        m: usize,
-        ok: &dyn Fn(usize, usize) -> bool,
-        used: &mut Vec<bool>,
-        out: &mut Vec<usize>,
-    ) -> bool {
-        if i == n {
-            return true;
-        }
-        for j in 0..m {
-            if !used[j] && ok(i, j) {
-                used[j] = true;
-                out.push(j);
-                if go(i + 1, n, m, ok, used, out) {
-                    return true;
-                }
-                out.pop();
-                used[j] = false;
-            }
-        }
-        false
-    }
-    let mut used = vec![false; n_right];
-    let mut out = Vec::new();
-    go(0, n_left, n_right, ok, &mut used, &mut out).then_some(out)
-}
-
-fn articulation(step: &Step) -> Option<&'static str> {
-    match step {
-        Step::Open { .. } => Some("open"),
-        Step::Close { .. } => Some("close"),
-        Step::TurnOn { .. } => Some("turnon"),
-        Step::TurnOff { .. } => Some("turnoff"),
-        _ => None,
-    }
-}
-
-/// Checks one instruction's plan against its goal; `Err` says how they disagree.
-fn check(p: &Problem) -> Result<(), String> {
-    let plan = parse(&p.language).map_err(|e| format!("parse error: {e}"))?;
-    let placements: Vec<&Step> = plan.steps.iter().filter(|s| s.target().is_some()).collect();
-    let mut place_atoms: Vec<&Atom> = Vec::new();
-    let mut state_atoms: Vec<&Atom> = Vec::new();
-    for atom in &p.goal {
-        match atom.predicate.to_ascii_lowercase().as_str() {
-            "on" | "in" if atom.args.len() == 2 => place_atoms.push(atom),
-            "open" | "close" | "turnon" | "turnoff" if atom.args.len() == 1 => {
-                state_atoms.push(atom)
-            }
-            _ => return Err(format!("goal atom {atom} is not one this check knows")),
-        }
-    }
-    if placements.len() != place_atoms.len() {
-        return Err(format!(
-            "{} placement steps for {} On/In atoms; plan: {plan}",
-            placements.len(),
-            place_atoms.len()
-        ));
-    }
-    let place_ok = |i: usize, j: usize| {
-        let (target, relation) = placements[i]
-            .target()
-            .unwrap_or(("", probeact_taskparse::Relation::To));
-        matches(placements[i].object(), None, &place_atoms[j].args[0])
-            && matches(target, Some(relation), &place_atoms[j].args[1])
-    };
-    if assign(placements.len(), place_atoms.len(), &place_ok).is_none() {
-        let atoms: Vec<String> = place_atoms.iter().map(|a| a.to_string()).collect();
-        return Err(format!(
-            "placements [{plan}] do not name {}",
-            atoms.join(" ")
-        ));
-    }
-    let switches: Vec<&Step> = plan
-        .steps
-        .iter()
-        .filter(|s| articulation(s).is_some())
-        .collect();
-    let state_ok = |i: usize, j: usize| {
-        let atom = state_atoms[i];
-        articulation(switches[j]) == Some(atom.predicate.to_ascii_lowercase().as_str())
-            && matches(switches[j].object(), None, &atom.args[0])
-    };
-    let Some(used) = assign(state_atoms.len(), switches.len(), &state_ok) else {
-        let atoms: Vec<String> = state_atoms.iter().map(|a| a.to_string()).collect();
-        return Err(format!(
-            "goal {} has no matching step in [{plan}]",
-            atoms.join(" ")
-        ));
-    };
-    // A step with no atom must at least say what the instruction says.
-    let words: Vec<String> = p
-        .language
-        .to_lowercase()
-        .split(|c: char| !c.is_alphanumeric())
-        .map(str::to_string)
-        .collect();
-    for (_, step) in switches
-        .iter()
-        .enumerate()
-        .filter(|(j, _)| !used.contains(j))
-    {
-        for w in step
-            .object()
-            .split_whitespace()
-            .filter(|w| !matches!(*w, "of" | "and"))
-        {
-            if !words.iter().any(|x| x == w) {
-                return Err(format!(
-                    "step \"{step}\" has no goal atom and \"{w}\" is not in the instruction"
-                ));
-            }
-        }
-    }
-    Ok(())
 }
 
 #[test]

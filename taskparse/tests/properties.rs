@@ -109,6 +109,29 @@ const RELATIONS: &[Relation] = &[
     Relation::To,
 ];
 
+/// Openings with no command in them, as LIBERO-plus writes them.
+const LEADS: &[&str] = &[
+    "Please",
+    "Could you please",
+    "Would you mind",
+    "After washing your hands",
+    "For our dinner setup",
+    "Before the guests arrive",
+    "As part of todays chores please",
+    "I need you to",
+    "Lets get organized",
+    "On this lovely morning could you",
+];
+/// Endings that add no step.
+const TAILS: &[&str] = &[
+    "please",
+    "when cooking",
+    "for me please",
+    "can you handle that",
+    "but dont spill anything",
+    "before the guests arrive",
+];
+
 fn step() -> impl Strategy<Value = Step> {
     let s = |x: &&str| x.to_string();
     prop_oneof![
@@ -185,6 +208,20 @@ proptest! {
         let plan = Plan { steps };
         let text = plan.to_string();
         prop_assert_eq!(parse(&text), Ok(plan), "{}", text);
+    }
+
+    /// A leading adverbial, politeness or request frame, or a trailing subordinate clause, changes nothing
+    /// (`frame::skip_preamble`, `frame::drop_adjuncts`).
+    #[test]
+    fn skippable_frames_never_change_the_plan(
+        steps in prop::collection::vec(step(), 1..4),
+        lead in select(LEADS),
+        tail in select(TAILS),
+    ) {
+        let plan = Plan { steps };
+        let text = plan.to_string();
+        prop_assert_eq!(parse(&format!("{lead} {text}")), Ok(plan.clone()), "{} {}", lead, text);
+        prop_assert_eq!(parse(&format!("{text} {tail}")), Ok(plan), "{} {}", text, tail);
     }
 
     #[test]

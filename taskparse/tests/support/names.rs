@@ -111,26 +111,44 @@ pub fn matches(phrase: &str, relation: Option<Relation>, name: &str) -> bool {
         }
         content += 1;
     }
-    if content == 0 {
-        return false;
-    }
+    content > 0 && directions_agree(&core, relation, &name)
+}
+
+/// Rule 3 alone: a directional relation needs its direction in the name, and a directional region
+/// (`…_plate_right_region`) must be asked for by the relation or a core word of the phrase.
+fn directions_agree(core: &[String], relation: Option<Relation>, name: &[String]) -> bool {
     if let Some(d) = direction(relation) {
         if !name.iter().any(|n| n == d) {
             return false;
         }
     }
-    // A directional region (`…_plate_right_region`) must be asked for by the relation or the phrase.
     let region = name.last().is_some_and(|n| n == "region");
-    for d in ["left", "right", "front", "back"] {
-        if region
+    !["left", "right", "front", "back"].iter().any(|d| {
+        region
             && name.iter().any(|n| n == d)
-            && direction(relation) != Some(d)
+            && direction(relation) != Some(*d)
             && !core.iter().any(|w| w == d)
-        {
-            return false;
-        }
+    })
+}
+
+/// Whether nothing in `phrase` contradicts the BDDL `name`, for phrases that describe rather than name
+/// (`the white liquid commonly obtained from cows` for `milk_1`, `the woven container` for `basket_1`): it
+/// [`matches`] the name, or it names none of the scene's instances (`scene`) and its position words and
+/// relation agree with the name (rules 2 and 3). A phrase that names another thing in the scene (`plate` where
+/// the goal says `bowl`) is a contradiction however it is worded.
+pub fn consistent(phrase: &str, relation: Option<Relation>, name: &str, scene: &[String]) -> bool {
+    if matches(phrase, relation, name) {
+        return true;
     }
-    true
+    if scene.iter().any(|e| matches(phrase, None, e)) {
+        return false;
+    }
+    let words = name_words(name);
+    let core = core_words(phrase);
+    let conflict = core
+        .iter()
+        .any(|w| axis(w).is_some_and(|ax| words.iter().any(|n| axis(n) == Some(ax) && n != w)));
+    !conflict && directions_agree(&core, relation, &words)
 }
 
 #[cfg(test)]
@@ -194,5 +212,40 @@ mod tests {
             "study_table_desk_caddy_right_region"
         ));
         assert!(!matches("left", Some(Relation::On), "plate_1"));
+    }
+
+    #[test]
+    fn descriptions_are_consistent_unless_they_name_something_else() {
+        let scene: Vec<String> = ["basket_1", "milk_1", "plate_1", "ketchup_1"]
+            .map(String::from)
+            .into();
+        let c = |phrase, relation, name| consistent(phrase, relation, name, &scene);
+        assert!(c("white liquid obtained from cows", None, "milk_1"));
+        assert!(c(
+            "woven container",
+            Some(Relation::In),
+            "basket_1_contain_region"
+        ));
+        assert!(!c("ketchup", None, "milk_1"), "names another scene object");
+        assert!(!c(
+            "front of cooker",
+            Some(Relation::To),
+            "main_table_stove_back_region"
+        ));
+        assert!(c(
+            "front of cooker",
+            Some(Relation::To),
+            "main_table_stove_front_region"
+        ));
+        assert!(!c(
+            "dish",
+            Some(Relation::LeftOf),
+            "living_room_table_plate_right_region"
+        ));
+        assert!(!c(
+            "top compartment",
+            Some(Relation::In),
+            "wooden_cabinet_1_bottom_region"
+        ));
     }
 }

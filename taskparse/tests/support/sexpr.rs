@@ -127,6 +127,9 @@ pub struct Problem {
     pub language: String,
     /// The conjuncts of `(:goal (And …))` (or the single goal atom).
     pub goal: Vec<Atom>,
+    /// The instance names of `(:fixtures …)` and `(:objects …)` (`wooden_cabinet_1`, `akita_black_bowl_1`): what
+    /// the scene holds, so a phrase can be told to name something else.
+    pub scene: Vec<String>,
 }
 
 fn to_atom(s: &Sexp) -> Result<Atom, ReadError> {
@@ -165,9 +168,24 @@ pub fn problem(text: &str) -> Result<Problem, ReadError> {
         None => return Err(ReadError("(:goal) holds an atom, not a formula".into())),
     };
     let goal = conjuncts.iter().map(to_atom).collect::<Result<_, _>>()?;
+    // `name1 name2 - type`: every atom before a `-` is an instance, the one after it its type.
+    let mut scene = Vec::new();
+    for key in [":fixtures", ":objects"] {
+        let atoms: Vec<&str> = top
+            .find(key)
+            .map(|items| items[1..].iter().filter_map(Sexp::atom).collect())
+            .unwrap_or_default();
+        for (i, a) in atoms.iter().enumerate() {
+            let is_type = i > 0 && atoms[i - 1] == "-";
+            if *a != "-" && !is_type {
+                scene.push(a.to_string());
+            }
+        }
+    }
     Ok(Problem {
         language: language.join(" "),
         goal,
+        scene,
     })
 }
 
@@ -179,8 +197,9 @@ mod tests {
     fn reads_language_and_goal() -> Result<(), ReadError> {
         let p = problem(
             "(define (problem x) ; comment (\n (:language turn on the stove)\n (:goal (And (Turnon flat_stove_1) \
-             (On a_1 b_1))))",
+             (On a_1 b_1)))\n (:fixtures t - table) (:objects a_1 c_1 - a b_1 - b))",
         )?;
+        assert_eq!(p.scene, ["t", "a_1", "c_1", "b_1"]);
         assert_eq!(p.language, "turn on the stove");
         assert_eq!(p.goal.len(), 2);
         assert_eq!(p.goal[1].to_string(), "(On a_1 b_1)");

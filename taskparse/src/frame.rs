@@ -1,0 +1,418 @@
+//! Tokens → the imperative inside them: what people write around a command, taken away or rewritten before the
+//! grammar reads it.
+//!
+//! Instructions people write wrap the command in words that say nothing to the plan, or state the goal instead
+//! of commanding it. Each rule works on one sentence's tokens:
+//! 1. [`drop_alternatives`]: `not the top or bottom just the middle one` → `the middle one`: a rejected
+//!    alternative is not a choice to plan.
+//! 2. [`goal_statement`]: `make sure the mug is inside the microwave`, `I need the stove turned on`, `ensure the
+//!    basket contains the soup` → `put the mug inside the microwave`, `turn on the stove`, `put the soup in the
+//!    basket`: a stated end state becomes the command that reaches it.
+//! 3. [`skip_preamble`]: `After washing your hands pick up …`, `Could you please put …`, `For our BBQ we need you
+//!    to place …` → `pick up …`, `put …`, `place …`: everything before the first verb that can start a command
+//!    (not one used as a noun, `the set`) is a leading adverbial, politeness or request frame.
+//! 4. [`drop_adjuncts`]: `… on the plate when cooking`, `… but dont spill it`, `… can you handle that`: a
+//!    subordinate clause, a prohibition or a tag after the command runs to the next clause boundary and is
+//!    dropped.
+
+use crate::lexer::{COMMA, STOP};
+use crate::lexicon::{
+    is_copula, is_possessive_or_determiner, is_subordinator, prep_at, state_action, verb_at,
+    Action, PrepKind,
+};
+
+/// Applies the four rules to every sentence of `tokens`.
+pub(crate) fn imperative(tokens: Vec<String>) -> Vec<String> {
+    let mut out = Vec::new();
+    for sentence in tokens.split(|t| t == STOP) {
+        let s = drop_alternatives(sentence.to_vec());
+        let s = goal_statement(&s).unwrap_or(s);
+        let s = with_state(skip_preamble(s));
+        out.extend(drop_adjuncts(s));
+        out.push(STOP.to_string());
+    }
+    out.pop();
+    out
+}
+
+fn strs(tokens: &[String]) -> Vec<&str> {
+    tokens.iter().map(String::as_str).collect()
+}
+
+/// Whether a command can start at `words[i]`: a verb there, not used as a noun after a determiner (`the set`,
+/// `its place`), nor as a participle's particle.
+pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
+    if i >= words.len() {
+        return false;
+    }
+    // `get organized`, `get started`: `get` with a participle is a change of state, not a fetch.
+    let get_state = words[i] == "get" && words.get(i + 1).is_some_and(|w| w.ends_with("ed"));
+    verb_at(&words[i..]).is_some()
+        && !get_state
+        && (i == 0 || !is_possessive_or_determiner(words[i - 1]))
+}
+
+/// `not X or Y just Z` → `Z`; `not X or Y` at the end of a sentence is dropped.
+pub(crate) fn drop_alternatives(mut tokens: Vec<String>) -> Vec<String> {
+    loop {
+        let words = strs(&tokens);
+        let Some(not) = words.iter().position(|w| *w == "not") else {
+            return tokens;
+        };
+        // The rejected stretch: from `not` to the next clause boundary, holding an `or`/`nor`.
+        let end = (not + 1..words.len())
+            .find(|&j| words[j] == COMMA || (words[j] == "and" && command_at(&words, j + 1)))
+            .unwrap_or(words.len());
+        let or = (not + 1..end).find(|&j| matches!(words[j], "or" | "nor"));
+        let Some(or) = or else {
+            return tokens;
+        };
+        let resume =
+            (or + 1..end).find(|&j| matches!(words[j], "just" | "only" | "but" | "rather"));
+        let cut_to = resume.map_or(end, |j| j + 1);
+        tokens.drain(not..cut_to);
+    }
+}
+
+/// Words that may stand between a copula and what it states (`is now securely placed inside`).
+fn is_statement_filler(word: &str) -> bool {
+    matches!(
+        word,
+        "now"
+            | "securely"
+            | "safely"
+            | "properly"
+            | "firmly"
+            | "placed"
+            | "put"
+            | "set"
+            | "positioned"
+            | "located"
+            | "sitting"
+            | "resting"
+            | "kept"
+            | "stored"
+            | "moved"
+            | "returned"
+            | "back"
+            | "up"
+            | "turned"
+            | "switched"
+            | "left"
+            | "fully"
+            | "completely"
+    )
+}
+
+/// A stated goal rewritten as the command that reaches it, or `None` when the sentence is not one.
+///
+/// `[frame] NP copula [filler*] (state | prep …)` and `[frame] NP (turned|placed …) (state | prep …)` after
+/// `need`, `want`, `like`, `have`; `NP (contains|holds) NP'` puts `NP'` in `NP`. The sentence is a statement only
+/// when no command starts before its copula, so `put the bowl where it is safe` stays a command.
+pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
+    let words = strs(tokens);
+    let first_command = (0..words.len()).find(|&i| command_at(&words, i));
+    let pivot = (0..words.len()).find(|&i| {
+        is_copula(words[i])
+            || matches!(words[i], "contains" | "holds")
+            || (matches!(words[i], "need" | "want" | "like" | "have") && i + 1 < words.len())
+    })?;
+    if first_command.is_some_and(|c| c < pivot) {
+        return None;
+    }
+    // The subject starts after the frame words (`make sure`, `ensure that`, `I need`).
+    let frame_end = |from: usize| {
+        (0..from)
+            .rev()
+            .find(|&j| {
+                matches!(
+                    words[j],
+                    "sure" | "ensure" | "that" | "verify" | "confirm" | "check" | "see"
+                )
+            })
+            .map_or(0, |j| j + 1)
+    };
+    let (subject, rest): (Vec<&str>, Vec<&str>) =
+        if matches!(words[pivot], "need" | "want" | "like" | "have") {
+            // `I need the stove turned on`: the subject runs to the participle or the state.
+            let from = pivot + 1;
+            let stop = (from..words.len()).find(|&j| {
+                is_statement_filler(words[j])
+                    || state_action(words[j], words.get(j + 1).copied()).is_some()
+                    || prep_relation_at(&words[j..])
+            })?;
+            (words[from..stop].to_vec(), words[stop..].to_vec())
+        } else {
+            (
+                words[frame_end(pivot)..pivot].to_vec(),
+                words[pivot + 1..].to_vec(),
+            )
+        };
+    let subject: Vec<&str> = subject
+        .into_iter()
+        .filter(|w| !matches!(*w, "you" | "to" | "have" | "has" | "get" | "gets"))
+        .collect();
+    if subject.is_empty() {
+        return None;
+    }
+    if matches!(words[pivot], "contains" | "holds") {
+        let mut out = vec!["put"];
+        out.extend(&rest);
+        out.push("in");
+        out.extend(&subject);
+        return Some(out.into_iter().map(String::from).collect());
+    }
+    let mut k = 0;
+    // `ends up`, `is turned on`: fillers, except a particle the state needs.
+    while k < rest.len()
+        && is_statement_filler(rest[k])
+        && state_action(rest[k], rest.get(k + 1).copied()).is_none()
+    {
+        k += 1;
+    }
+    let rest = &rest[k..];
+    let mut out: Vec<&str> = Vec::new();
+    if let Some((action, len)) = rest
+        .first()
+        .and_then(|w| state_action(w, rest.get(1).copied()))
+    {
+        out.extend(match action {
+            Action::Open => ["open"].as_slice(),
+            Action::Close => ["close"].as_slice(),
+            Action::TurnOn => ["turn", "on"].as_slice(),
+            _ => ["turn", "off"].as_slice(),
+        });
+        out.extend(&subject);
+        out.extend(&rest[len..]);
+    } else if prep_relation_at(rest) {
+        out.push("put");
+        out.extend(&subject);
+        out.extend(rest);
+    } else {
+        return None;
+    }
+    Some(out.into_iter().map(String::from).collect())
+}
+
+fn prep_relation_at(words: &[&str]) -> bool {
+    prep_at(words).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_)))
+}
+
+/// Drops everything before the sentence's first command.
+pub(crate) fn skip_preamble(mut tokens: Vec<String>) -> Vec<String> {
+    let words = strs(&tokens);
+    if let Some(i) = (0..words.len()).find(|&i| command_at(&words, i)) {
+        tokens.drain(..i);
+    }
+    tokens
+}
+
+/// `… inside the microwave with the door closed` → `… inside the microwave and close the door`: a state given
+/// with `with` is one more command.
+pub(crate) fn with_state(mut tokens: Vec<String>) -> Vec<String> {
+    let words = strs(&tokens);
+    let Some(with) = words.iter().position(|w| *w == "with") else {
+        return tokens;
+    };
+    let end = (with + 1..words.len())
+        .find(|&j| boundary_at(&words, j))
+        .unwrap_or(words.len());
+    let Some(k) =
+        (with + 2..end).find(|&k| state_action(words[k], words.get(k + 1).copied()).is_some())
+    else {
+        return tokens;
+    };
+    let Some((action, len)) = state_action(words[k], words.get(k + 1).copied()) else {
+        return tokens;
+    };
+    if k + len != end {
+        return tokens;
+    }
+    let verb: &[&str] = match action {
+        Action::Open => &["open"],
+        Action::Close => &["close"],
+        Action::TurnOn => &["turn", "on"],
+        _ => &["turn", "off"],
+    };
+    let object: Vec<String> = tokens[with + 1..k].to_vec();
+    let mut replacement: Vec<String> = std::iter::once("and")
+        .chain(verb.iter().copied())
+        .map(String::from)
+        .collect();
+    replacement.extend(object);
+    tokens.splice(with..end, replacement);
+    tokens
+}
+
+/// Whether a clause may start again at `words[j]` (a boundary word followed by a command).
+fn boundary_at(words: &[&str], j: usize) -> bool {
+    matches!(words[j], "and" | "then" | COMMA)
+        && (j + 1..words.len())
+            .find(|&k| !matches!(words[k], "and" | "then" | COMMA) && !is_leadin(words[k]))
+            .is_some_and(|k| command_at(words, k))
+}
+
+/// Words between a boundary and the next command (`and then please also put …`, `and make sure to close …`).
+pub(crate) fn is_leadin(word: &str) -> bool {
+    crate::lexicon::is_filler(word)
+        || crate::lexicon::is_opener(word)
+        || matches!(
+            word,
+            "remember"
+                | "make"
+                | "sure"
+                | "be"
+                | "to"
+                | "dont"
+                | "forget"
+                | "you"
+                | "can"
+                | "could"
+        )
+}
+
+/// Cuts subordinate clauses, prohibitions and tags after the command, each up to the next clause boundary.
+pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        let w = words[i];
+        // `don't forget to close it` is a command; `don't spill it` is not one to plan.
+        let prohibition = matches!(w, "dont" | "never" | "avoid")
+            && words.get(i + 1) != Some(&"forget")
+            || (w == "do" && words.get(i + 1) == Some(&"not"));
+        let tag = matches!(
+            w,
+            "can" | "could" | "would" | "will" | "thanks" | "thank" | "yes"
+        ) || (w == "i" && !command_at(&words, i + 1));
+        if is_subordinator(w) || prohibition || tag {
+            let end = (i + 1..words.len())
+                .find(|&j| boundary_at(&words, j))
+                .unwrap_or(words.len());
+            // A boundary right before the cut joins nothing any more.
+            let start = if i > 0 && matches!(words[i - 1], "and" | COMMA) {
+                i - 1
+            } else {
+                i
+            };
+            tokens.drain(start..end);
+            i = start.max(1);
+            continue;
+        }
+        i += 1;
+    }
+    tokens
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lexer::tokenize;
+
+    fn run(s: &str) -> String {
+        imperative(tokenize(s)).join(" ")
+    }
+
+    #[test]
+    fn alternatives_that_are_rejected_are_dropped() {
+        assert_eq!(
+            run("open the center drawer not the top or bottom just the middle one"),
+            "open the center drawer the middle one"
+        );
+        assert_eq!(
+            run("open the drawer not the top or the bottom"),
+            "open the drawer"
+        );
+        // A `not` with no alternative is left for the grammar (`not between …`).
+        assert_eq!(run("put it not on the plate"), "put it not on the plate");
+    }
+
+    #[test]
+    fn stated_goals_become_commands() {
+        assert_eq!(
+            run("Make sure the wine bottle is placed on the rack"),
+            "put the wine bottle on the rack"
+        );
+        assert_eq!(
+            run("Please make sure the middle drawer of the cabinet is open"),
+            "open the middle drawer of the cabinet"
+        );
+        assert_eq!(
+            run("I need the stove turned on please"),
+            "turn on the stove please"
+        );
+        assert_eq!(
+            run("Ensure the basket contains the cream cheese box and butter"),
+            "put the cream cheese box and butter in the basket"
+        );
+        assert_eq!(
+            run("Id like the salad dressing in the basket"),
+            "put the salad dressing in the basket"
+        );
+        // A command before the copula keeps the sentence a command.
+        assert_eq!(
+            run("put the bowl on the plate and the mug is yours"),
+            "put the bowl on the plate and the mug is yours"
+        );
+    }
+
+    #[test]
+    fn preambles_before_the_first_command_are_dropped() {
+        assert_eq!(
+            run("After washing your hands pick up the bowl"),
+            "pick up the bowl"
+        );
+        assert_eq!(
+            run("Could you please put the mug on the plate"),
+            "put the mug on the plate"
+        );
+        // A verb used as a noun does not start the command, nor `get` before a participle.
+        assert_eq!(run("In its place set the bowl"), "set the bowl");
+        assert_eq!(
+            run("Lets get organized pick up the bowl"),
+            "pick up the bowl"
+        );
+        // Gerunds start commands too (`would you mind picking up …`).
+        assert_eq!(
+            run("Would you mind picking up the soup"),
+            "picking up the soup"
+        );
+    }
+
+    #[test]
+    fn a_state_given_with_with_is_a_command() {
+        assert_eq!(
+            run("put the mug inside the microwave with the door closed"),
+            "put the mug inside the microwave and close the door"
+        );
+        assert_eq!(
+            run("Ensure the mug is inside the microwave with the door shut"),
+            "put the mug inside the microwave and close the door"
+        );
+        // `with` describing an object stays.
+        assert_eq!(
+            run("put the box with the red lid on the plate"),
+            "put the box with the red lid on the plate"
+        );
+    }
+
+    #[test]
+    fn trailing_adjuncts_are_dropped_up_to_the_next_command() {
+        assert_eq!(
+            run("push the plate to the stove when cooking"),
+            "push the plate to the stove"
+        );
+        assert_eq!(
+            run("put the cheese in the bowl but dont spill it and close the drawer"),
+            "put the cheese in the bowl and close the drawer"
+        );
+        assert_eq!(
+            run("put the wine bottle on the rack can you handle that"),
+            "put the wine bottle on the rack"
+        );
+        assert_eq!(
+            run("put it on the plate and dont forget to close the drawer"),
+            "put it on the plate and dont forget to close the drawer"
+        );
+    }
+}
