@@ -116,13 +116,12 @@ where
 {
     let t0 = Instant::now();
     let instruction = env.instruction().to_string();
-    let subtasks = probeact_taskparse::parse(&instruction)
-        .map(|p| p.pick_place_pairs().len())
-        .unwrap_or(0);
+    let (subtasks, plan_fallback) = super::record::plan_subtasks(&instruction);
     let mut rec = EpisodeRecord {
         task_index: env.task.index,
         instruction,
         subtasks,
+        plan_fallback,
         ..EpisodeRecord::empty(
             spec,
             arm,

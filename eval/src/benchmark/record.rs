@@ -149,8 +149,14 @@ pub struct EpisodeRecord {
     pub error: Option<String>,
     /// The instruction the policy got.
     pub instruction: String,
-    /// (pick, place) subtasks from the instruction; subtasks the chain completed (Placed events).
+    /// (pick, place) subtasks from the instruction ([`plan_subtasks`]); subtasks the chain completed are
+    /// `placed` (Placed events).
     pub subtasks: usize,
+    /// Why `probeact_taskparse` could not plan the instruction, when it could not: then `subtasks` is the
+    /// fallback of one (absent: the plan was parsed, or a record written before this field, whose `subtasks`
+    /// was 0 for a failed parse).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_fallback: Option<String>,
     /// Placed events.
     pub placed: usize,
     /// Every state-machine event with its step.
@@ -201,6 +207,18 @@ pub struct EpisodeRecord {
     /// The LIBERO-plus variant it ran (absent in runs of rule-drawn manifests and older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub liberoplus: Option<LiberoPlusRecord>,
+}
+
+/// The number of (pick, place) subtasks in `instruction`, and the parse error when it had to fall back.
+///
+/// A parsed plan counts its pick-place pairs (none for `open the drawer`). An instruction the parser cannot
+/// read falls back to one subtask, the whole instruction, with the error's text, so a failed parse is never
+/// silently an episode with nothing to do.
+pub fn plan_subtasks(instruction: &str) -> (usize, Option<String>) {
+    match probeact_taskparse::parse(instruction) {
+        Ok(plan) => (plan.pick_place_pairs().len(), None),
+        Err(e) => (1, Some(e.to_string())),
+    }
 }
 
 /// How a LIBERO-plus variant ran (issue 18).
@@ -283,6 +301,7 @@ impl EpisodeRecord {
             error: None,
             instruction: String::new(),
             subtasks: 0,
+            plan_fallback: None,
             placed: 0,
             events: Vec::new(),
             first_close: None,
@@ -317,5 +336,55 @@ impl EpisodeRecord {
             error: Some(error),
             ..Self::empty(spec, arm, suite, task, perception)
         }
+    }
+}
+
+#[cfg(test)]
+mod plan_tests {
+    use super::*;
+
+    #[test]
+    fn a_failed_parse_falls_back_to_one_subtask_and_says_why() {
+        let (n, why) =
+            plan_subtasks("put both the alphabet soup and the tomato sauce in the basket");
+        assert_eq!((n, why), (2, None));
+        assert_eq!(
+            plan_subtasks("open the top drawer of the cabinet"),
+            (0, None)
+        );
+        let (n, why) = plan_subtasks("");
+        assert_eq!(n, 1);
+        assert_eq!(why.as_deref(), Some("the instruction has no words"));
+    }
+
+    #[test]
+    fn plan_fallback_is_optional_in_records() -> Result<(), serde_json::Error> {
+        let spec = crate::benchmark::EpisodeSpec {
+            id: 0,
+            init: 0,
+            seed: 0,
+            category: "none".into(),
+            level: 1,
+            split: "test".into(),
+        };
+        let mut rec = EpisodeRecord::empty(
+            &spec,
+            Arm::Baseline,
+            "libero_spatial",
+            "t",
+            PerceptionSource::Probe,
+        );
+        let parsed = serde_json::to_value(&rec)?;
+        assert!(
+            parsed.get("plan_fallback").is_none(),
+            "absent when the plan parsed"
+        );
+        rec.plan_fallback = Some("the instruction has no words".into());
+        let back: EpisodeRecord = serde_json::from_str(&serde_json::to_string(&rec)?)?;
+        assert_eq!(back.plan_fallback, rec.plan_fallback);
+        // A record written before the field existed still reads.
+        let old: EpisodeRecord = serde_json::from_value(parsed)?;
+        assert_eq!(old.plan_fallback, None);
+        Ok(())
     }
 }
