@@ -5,7 +5,8 @@
 # textures; libtorch and libmujoco excluded), xz-compressed. The device call carries at most 64 MiB.
 # Usage (repo root): deploy/liberoplus/bundle.sh MANIFEST [DIR]
 #   BIN=path/to/probeact  use this binary instead of building the release one (e.g. a debug build to test here)
-# Tracing costs one short episode per manifest entry (~2-6 s each on the 2-core CPU machine).
+#   FILES=list            pack these files under .deps/ (one path per line, relative to .deps/) instead of tracing
+# Tracing costs one short episode per manifest entry (~0.7 s each with 2 jobs on the 2-core CPU machine).
 set -euo pipefail
 M=${1:?usage: bundle.sh MANIFEST [DIR]}
 D=${2:-.lpdev}
@@ -16,17 +17,26 @@ if [ -z "${BIN:-}" ]; then
   cargo build -p probeact-eval --release --bin probeact
   BIN=$T/release/probeact
 fi
-command -v strace >/dev/null || { echo "needs strace (apt-get install strace)" >&2; exit 1; }
 [ "$D" = .lpdev ] && { grep -qx '/.lpdev/' .git/info/exclude || echo /.lpdev/ >> .git/info/exclude; }
 mkdir -p "$D"
 W=$(mktemp -d)
 trap 'rm -rf "$W"' EXIT
 cp "$BIN" "$W/probeact" && strip "$W/probeact" 2>/dev/null || true
-strace -f -qq -e trace=openat,newfstatat,statx,access,faccessat,faccessat2,stat,lstat -o "$W/trace" "$W/probeact" eval --manifest "$M" --policy expert --oracle \
-  --max-steps 1 --arms baseline --jobs 2 --quiet --out "$W/trace.jsonl"
-grep -o "\"$ROOT/.deps/[^\"]*\"" "$W/trace" | tr -d '"' | sort -u \
-  | grep -v -e '/libtorch/' -e '/mujoco/lib/' -e '/nvidia/' -e '/venv-' \
-  | while read -r f; do [ -f "$f" ] && echo "${f#"$ROOT"/.deps/}"; done > "$W/files"
+if [ -n "${FILES:-}" ]; then
+  # A list made earlier (paths under .deps/, one per line), e.g. the union of traces of parts of a manifest.
+  cp "$FILES" "$W/files"
+else
+  command -v strace >/dev/null || { echo "needs strace (apt-get install strace)" >&2; exit 1; }
+  # --seccomp-bpf stops the tracee only at the traced calls: tracing then costs next to nothing (0.7 s per
+  # episode on 2 jobs here, as without strace; without it, 2-6 s).
+  SECCOMP=--seccomp-bpf
+  strace -f --seccomp-bpf -o /dev/null true 2>/dev/null || SECCOMP=
+  strace -f -qq $SECCOMP -e trace=openat,newfstatat,statx,access,faccessat,faccessat2,stat,lstat -o "$W/trace" "$W/probeact" eval --manifest "$M" --policy expert --oracle \
+    --max-steps 1 --arms baseline --jobs 2 --quiet --out "$W/trace.jsonl"
+  grep -o "\"$ROOT/.deps/[^\"]*\"" "$W/trace" | tr -d '"' | sort -u \
+    | grep -v -e '/libtorch/' -e '/mujoco/lib/' -e '/nvidia/' -e '/venv-' \
+    | while read -r f; do [ -f "$f" ] && echo "${f#"$ROOT"/.deps/}"; done > "$W/files"
+fi
 (cd .deps && tar cf "$W/deps.tar" -T "$W/files")
 rm -f "$D"/deps.tar.xz "$D"/probeact.xz "$D"/libmujoco.so.xz
 xz -T2 -6 < "$W/deps.tar" > "$D/deps.tar.xz"

@@ -37,7 +37,13 @@ TORCH=$(python3 -c "import torch,os;print(os.path.dirname(torch.__file__))" 2>/d
 [ -n "$TORCH" ] && export LD_LIBRARY_PATH=$TORCH/lib:${LD_LIBRARY_PATH:-}
 export LD_LIBRARY_PATH=$W/bin:${LD_LIBRARY_PATH:-} PROBEACT_DEPS=$W/deps MUJOCO_GL=egl OMP_NUM_THREADS=1
 V=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
-[ -f $V ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$V
+if [ -f $V ]; then
+  # The GPU machine has NVIDIA's EGL vendor library but no libglvnd (libEGL.so.1): Debian's debs, carried in
+  # .gl/ (fetched once as tools/bc_gpu/README.md says), unpacked there as in tools/bc_gpu/run.sh. Only where NVIDIA's EGL is.
+  for f in .gl/*.deb "$DIR"/../.gl/*.deb; do [ -f "$f" ] && dpkg -x "$f" / 2>/dev/null; done
+  ldconfig 2>/dev/null || true
+  export __EGL_VENDOR_LIBRARY_FILENAMES=$V
+fi
 left=$(( BUDGET_S - ($(date +%s) - T0) - 20 ))
 pids=()
 for i in $(seq 0 $((P - 1))); do
