@@ -8,30 +8,42 @@
 //! 2. [`goal_statement`]: `make sure the mug is inside the microwave`, `I need the stove turned on`, `ensure the
 //!    basket contains the soup` → `put the mug inside the microwave`, `turn on the stove`, `put the soup in the
 //!    basket`: a stated end state becomes the command that reaches it.
-//! 3. [`skip_preamble`]: `After washing your hands pick up …`, `Could you please put …`, `For our BBQ we need you
+//! 3. [`split_preamble`]: `After washing your hands pick up …`, `Could you please put …`, `For our BBQ we need you
 //!    to place …` → `pick up …`, `put …`, `place …`: everything before the first verb that can start a command
 //!    (not one used as a noun, `the set`) is a leading adverbial, politeness or request frame.
 //! 4. [`drop_adjuncts`]: `… on the plate when cooking`, `… but dont spill it`, `… can you handle that`: a
 //!    subordinate clause, a prohibition or a tag after the command runs to the next clause boundary and is
 //!    dropped.
 
+use crate::context::{mentions, Mention};
 use crate::lexer::{COMMA, STOP};
 use crate::lexicon::{
     is_copula, is_possessive_or_determiner, is_subordinator, prep_at, state_action, verb_at,
     Action, PrepKind,
 };
 
+/// One sentence after the rules: the command's tokens, and the noun phrases of the preamble it dropped, which a
+/// pronoun of the command may still name (`The ketchup belongs with the condiments please pick it up`).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Sentence {
+    /// What the dropped preamble talked about, in order.
+    pub context: Vec<Mention>,
+    /// The command's tokens.
+    pub tokens: Vec<String>,
+}
+
 /// Applies the four rules to every sentence of `tokens`.
-pub(crate) fn imperative(tokens: Vec<String>) -> Vec<String> {
+pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let mut out = Vec::new();
     for sentence in tokens.split(|t| t == STOP) {
         let s = drop_alternatives(sentence.to_vec());
         let s = goal_statement(&s).unwrap_or(s);
-        let s = with_state(skip_preamble(s));
-        out.extend(drop_adjuncts(s));
-        out.push(STOP.to_string());
+        let (preamble, s) = split_preamble(s);
+        out.push(Sentence {
+            context: mentions(&strs(&preamble)),
+            tokens: drop_adjuncts(with_state(s)),
+        });
     }
-    out.pop();
     out
 }
 
@@ -104,6 +116,14 @@ fn is_statement_filler(word: &str) -> bool {
     )
 }
 
+/// Modals and auxiliaries that may end a stated goal's subject (`the soup needs to go …`).
+fn is_modal(word: &str) -> bool {
+    matches!(
+        word,
+        "needs" | "need" | "should" | "must" | "will" | "would" | "can" | "could" | "may" | "might"
+    )
+}
+
 /// A stated goal rewritten as the command that reaches it, or `None` when the sentence is not one.
 ///
 /// `[frame] NP copula [filler*] (state | prep …)` and `[frame] NP (turned|placed …) (state | prep …)` after
@@ -118,6 +138,23 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
             || (matches!(words[i], "need" | "want" | "like" | "have") && i + 1 < words.len())
     })?;
     if first_command.is_some_and(|c| c < pivot) {
+        return None;
+    }
+    let wish = matches!(words[pivot], "need" | "want" | "like" | "have");
+    // `The bbq sauce is on the counter pick it up`: a statement with no frame (`make sure`, `I need`) followed by a
+    // command says how things are, not how they should end up; the command is the plan, the statement its
+    // preamble. `Your task is to pick up …`: the statement only introduces the command.
+    let framed = wish
+        || (0..pivot).any(|j| {
+            matches!(
+                words[j],
+                "sure" | "ensure" | "verify" | "confirm" | "check" | "certain"
+            )
+        });
+    if !framed && first_command.is_some() {
+        return None;
+    }
+    if words.get(pivot + 1) == Some(&"to") && command_at(&words, pivot + 2) {
         return None;
     }
     // The subject starts after the frame words (`make sure`, `ensure that`, `I need`).
@@ -141,6 +178,10 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
                     || state_action(words[j], words.get(j + 1).copied()).is_some()
                     || prep_relation_at(&words[j..])
             })?;
+            // `I would like it if you could place the bowl …` states no goal: the command is inside it.
+            if (from..stop).any(|j| command_at(&words, j)) {
+                return None;
+            }
             (words[from..stop].to_vec(), words[stop..].to_vec())
         } else {
             (
@@ -148,10 +189,14 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
                 words[pivot + 1..].to_vec(),
             )
         };
-    let subject: Vec<&str> = subject
+    let mut subject: Vec<&str> = subject
         .into_iter()
         .filter(|w| !matches!(*w, "you" | "to" | "have" | "has" | "get" | "gets"))
         .collect();
+    // `the soup needs to go in the basket`, `the bowl should go …`: the modal is not part of the subject.
+    while subject.last().is_some_and(|w| is_modal(w)) {
+        subject.pop();
+    }
     if subject.is_empty() {
         return None;
     }
@@ -163,9 +208,11 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
         return Some(out.into_iter().map(String::from).collect());
     }
     let mut k = 0;
-    // `ends up`, `is turned on`: fillers, except a particle the state needs.
+    // `ends up`, `is turned on`, `to be on`: fillers, except a particle the state needs.
     while k < rest.len()
-        && is_statement_filler(rest[k])
+        && (is_statement_filler(rest[k])
+            || matches!(rest[k], "be" | "been")
+            || (rest[k] == "to" && rest.get(k + 1) == Some(&"be")))
         && state_action(rest[k], rest.get(k + 1).copied()).is_none()
     {
         k += 1;
@@ -198,13 +245,16 @@ fn prep_relation_at(words: &[&str]) -> bool {
     prep_at(words).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_)))
 }
 
-/// Drops everything before the sentence's first command.
-pub(crate) fn skip_preamble(mut tokens: Vec<String>) -> Vec<String> {
+/// Splits the sentence at its first command: (the preamble, the command and what follows).
+pub(crate) fn split_preamble(mut tokens: Vec<String>) -> (Vec<String>, Vec<String>) {
     let words = strs(&tokens);
-    if let Some(i) = (0..words.len()).find(|&i| command_at(&words, i)) {
-        tokens.drain(..i);
+    match (0..words.len()).find(|&i| command_at(&words, i)) {
+        Some(i) => {
+            let rest = tokens.split_off(i);
+            (tokens, rest)
+        }
+        None => (Vec::new(), tokens),
     }
-    tokens
 }
 
 /// `… inside the microwave with the door closed` → `… inside the microwave and close the door`: a state given
@@ -310,7 +360,11 @@ mod tests {
     use crate::lexer::tokenize;
 
     fn run(s: &str) -> String {
-        imperative(tokenize(s)).join(" ")
+        imperative(tokenize(s))
+            .iter()
+            .map(|s| s.tokens.join(" "))
+            .collect::<Vec<_>>()
+            .join(" . ")
     }
 
     #[test]
@@ -353,6 +407,38 @@ mod tests {
         assert_eq!(
             run("put the bowl on the plate and the mug is yours"),
             "put the bowl on the plate and the mug is yours"
+        );
+    }
+
+    #[test]
+    fn a_bare_statement_before_a_command_is_its_preamble() {
+        // No frame (`make sure`, `I need`): the statement says how things are; the command is the plan.
+        assert_eq!(
+            run("The bbq sauce is on the counter pick it up and place it in the basket"),
+            "pick it up and place it in the basket"
+        );
+        assert_eq!(
+            run("Your next task is to pick up the milk"),
+            "pick up the milk"
+        );
+        // A framed statement stays a goal, a bare one with no command after it too.
+        assert_eq!(
+            run("Make sure the bowl is on the plate and close the drawer"),
+            "put the bowl on the plate and close the drawer"
+        );
+        assert_eq!(run("the bowl is on the plate"), "put the bowl on the plate");
+        // A wish whose object holds the command states no goal of its own.
+        assert_eq!(
+            run("Id like it if you could place the bowl on the stove"),
+            "place the bowl on the stove"
+        );
+        assert_eq!(
+            run("I need the stove to be on please"),
+            "turn on the stove please"
+        );
+        assert_eq!(
+            run("The soup needs to be in the basket"),
+            "put the soup in the basket"
         );
     }
 

@@ -80,6 +80,7 @@
 //!   `parse` reads back) and serde.
 //! - [`ParseError`]: what went wrong and in which clause.
 
+mod context;
 mod error;
 mod frame;
 mod grammar;
@@ -109,13 +110,17 @@ pub fn parse(instruction: &str) -> Result<Plan, ParseError> {
             max: MAX_INPUT_BYTES,
         });
     }
-    let tokens = frame::imperative(lexer::tokenize(instruction));
     let mut discourse = resolve::Discourse::new(MAX_STEPS);
     let mut any = false;
-    for (index, tokens) in grammar::split_clauses(&tokens).iter().enumerate() {
-        if let Some(clause) = grammar::parse_clause(index, tokens, MAX_STEPS)? {
-            discourse.clause(&clause)?;
-            any = true;
+    let mut index = 0;
+    for sentence in frame::imperative(lexer::tokenize(instruction)) {
+        discourse.context(&sentence.context);
+        for tokens in grammar::split_clauses(&sentence.tokens) {
+            if let Some(clause) = grammar::parse_clause(index, &tokens, MAX_STEPS)? {
+                discourse.clause(&clause)?;
+                any = true;
+            }
+            index += 1;
         }
     }
     if !any {

@@ -13,6 +13,7 @@
 //!   the right bowl, which carries the other);
 //! - `to the right` with no `of` takes the last place as its landmark.
 
+use crate::context::Mention;
 use crate::error::ParseError;
 use crate::grammar::{Clause, Head, Item, Landmark, Pp};
 use crate::lexicon::{is_part_noun, Action, PrepKind};
@@ -78,6 +79,25 @@ impl Discourse {
             stack_base: None,
             steps: Vec::new(),
             max_steps,
+        }
+    }
+
+    /// Registers what a dropped preamble talked about, as earlier mentions: its things as moved objects that a
+    /// later `it` may name, its places as places, and a coordinated group of things as what `them` names.
+    pub(crate) fn context(&mut self, mentions: &[Mention]) {
+        for m in mentions {
+            let role = if m.place { Role::Place } else { Role::Moved };
+            self.mention(&join(&m.words), role);
+        }
+        if let Some(last) = mentions.iter().rev().find(|m| !m.place) {
+            let group: Vec<String> = mentions
+                .iter()
+                .filter(|m| !m.place && m.group == last.group)
+                .map(|m| join(&m.words))
+                .collect();
+            if group.len() > 1 {
+                self.last_objects = group;
+            }
         }
     }
 

@@ -435,3 +435,50 @@ fn display_reads_back_and_serde_round_trips() {
         [("moka pot", "stove"), ("moka pot", "stove")]
     );
 }
+
+#[test]
+fn a_pronoun_may_name_a_thing_of_the_dropped_preamble() {
+    let basket = |o: &str| vec![pp(o, "basket", Relation::In)];
+    assert_eq!(
+        steps(
+            "The ketchup belongs with the condiments please pick it up and place it in the basket"
+        ),
+        basket("ketchup")
+    );
+    assert_eq!(
+        steps("The black bowl needs relocation please pick it up and put it in the basket"),
+        basket("black bowl")
+    );
+    assert_eq!(
+        steps("The recipe calls for milk first pick it up and place it in the basket"),
+        basket("milk")
+    );
+    assert_eq!(
+        steps("The bbq sauce is on the counter pick it up and place it in the basket"),
+        basket("bbq sauce")
+    );
+    // A place of the preamble is what a later bare `inside` names, not what `it` moves.
+    assert_eq!(
+        steps("The basket is ready now please pick up the alphabet soup and place it inside"),
+        basket("alphabet soup")
+    );
+    assert_eq!(
+        steps("The bowl goes in the top drawer so open it"),
+        [Step::Open {
+            object: "top drawer".into()
+        }]
+    );
+    // `them` names a coordinated pair of the preamble.
+    assert_eq!(
+        steps("The alphabet soup and cream cheese box are on the counter please put them in the basket"),
+        [
+            pp("alphabet soup", "basket", Relation::In),
+            pp("cream cheese box", "basket", Relation::In)
+        ]
+    );
+    // With nothing in the preamble to name, `it` is still an error.
+    assert!(matches!(
+        parse("After a while pick it up"),
+        Err(ParseError::UnresolvedPronoun { .. })
+    ));
+}

@@ -211,7 +211,7 @@ proptest! {
     }
 
     /// A leading adverbial, politeness or request frame, or a trailing subordinate clause, changes nothing
-    /// (`frame::skip_preamble`, `frame::drop_adjuncts`).
+    /// (`frame::split_preamble`, `frame::drop_adjuncts`).
     #[test]
     fn skippable_frames_never_change_the_plan(
         steps in prop::collection::vec(step(), 1..4),
