@@ -6,7 +6,8 @@
 //! `the cabinet’s middle drawer` reads exactly like `the middle drawer of the cabinet`.
 
 use crate::lexicon::{
-    contraction, is_conjunction, is_determiner, is_relative_filler, prep_at, verb_at,
+    contraction, is_conjunction, is_determiner, is_possessive_or_determiner, is_relative_filler,
+    prep_at, verb_at, PrepKind,
 };
 
 /// The comma token.
@@ -46,7 +47,72 @@ pub(crate) fn tokenize(input: &str) -> Vec<String> {
         }
     }
     flush(&mut word, &mut tokens);
-    reduce_relatives(rewrite_possessives(tokens))
+    reduce_relatives(rewrite_possessives(canonical_phrases(tokens)))
+}
+
+/// A direction word's variants after a determiner (`the rear section`, `the forefront of`), spelled as the
+/// direction words the grammar reads as relations (`back`, `front`, `left`, `right`) and the plan uses; `None`
+/// for any other word. Levels (`upper`, `lowest`) are no relation and stay as written.
+fn canonical_direction(word: &str) -> Option<&'static str> {
+    Some(match word {
+        "rear" | "hind" => "back",
+        "forefront" | "foremost" | "forward" | "fore" => "front",
+        "leftmost" | "lefthand" => "left",
+        "rightmost" | "righthand" => "right",
+        _ => return None,
+    })
+}
+
+/// Rewrites that make variants of one construction read alike:
+/// - direction variants after a determiner (`the rear section` → `the back section`, [`canonical_direction`]);
+/// - `along with`, `as well as` → `and`: coordination;
+/// - `(to|on|at) its right [side]` → `to the right of it`: the possessive of a direction is its landmark;
+/// - `right` before a spatial preposition (`right on the plate`, `right beside it`) intensifies and goes.
+fn canonical_phrases(tokens: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
+    let mut i = 0;
+    while i < tokens.len() {
+        let t = tokens[i].as_str();
+        let next = tokens.get(i + 1).map(String::as_str);
+        let after_det = out.last().is_some_and(|p| is_possessive_or_determiner(p));
+        if let Some(c) = canonical_direction(t).filter(|_| after_det) {
+            out.push(c.to_string());
+            i += 1;
+            continue;
+        }
+        if (t == "along" && next == Some("with"))
+            || (t == "as" && next == Some("well") && tokens.get(i + 2).is_some_and(|w| w == "as"))
+        {
+            out.push("and".to_string());
+            i += if t == "as" { 3 } else { 2 };
+            continue;
+        }
+        let dir = tokens.get(i + 2).map(String::as_str);
+        if matches!(t, "to" | "on" | "at")
+            && next == Some("its")
+            && dir.is_some_and(|d| matches!(d, "left" | "right" | "front" | "back"))
+        {
+            let side = usize::from(tokens.get(i + 3).is_some_and(|w| w == "side"));
+            out.extend(["to", "the", dir.unwrap_or_default(), "of", "it"].map(String::from));
+            i += 3 + side;
+            continue;
+        }
+        // `right now`, `right away`: the intensifier goes with its adverb's filler.
+        if t == "right" && !after_det && matches!(next, Some("now" | "away")) {
+            i += 1;
+            continue;
+        }
+        if t == "right" && !after_det && next != Some("of") {
+            let rest: Vec<&str> = tokens[i + 1..].iter().take(5).map(String::as_str).collect();
+            if prep_at(&rest).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_))) {
+                i += 1;
+                continue;
+            }
+        }
+        out.push(tokens[i].clone());
+        i += 1;
+    }
+    out
 }
 
 /// `the bowl that is on the box`, `the dish located next to the plate`, `the bowl you will find in the drawer`
@@ -164,6 +230,32 @@ mod tests {
     fn keeps_inner_hyphens_and_apostrophes() {
         assert_eq!(toks("yellow-white mug"), ["yellow-white", "mug"]);
         assert_eq!(toks("-dash- o'clock"), ["dash", "o'clock"]);
+    }
+
+    #[test]
+    fn variants_of_one_construction_read_alike() {
+        assert_eq!(
+            toks("the rear section of the lowest drawer").join(" "),
+            "the back section of the lowest drawer"
+        );
+        // Only after a determiner: `lower the bowl` keeps its verb.
+        assert_eq!(toks("lower the bowl").join(" "), "lower the bowl");
+        assert_eq!(
+            toks("put the soup along with the sauce").join(" "),
+            "put the soup and the sauce"
+        );
+        assert_eq!(
+            toks("add the pudding to its right").join(" "),
+            "add the pudding to the right of it"
+        );
+        assert_eq!(
+            toks("place it right on the plate").join(" "),
+            "place it on the plate"
+        );
+        assert_eq!(
+            toks("the bowl right of the plate").join(" "),
+            "the bowl right of the plate"
+        );
     }
 
     #[test]

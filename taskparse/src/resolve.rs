@@ -148,8 +148,10 @@ impl Discourse {
         clause: usize,
         pronoun: &str,
     ) -> Result<String, ParseError> {
+        // `put the bowl on the plate next to it`: with nothing else to name, `it` is the clause's own object.
         self.recent(&[Role::Place, Role::Fixture], own)
             .or_else(|| self.recent(&[], own))
+            .or_else(|| own.last().cloned())
             .ok_or_else(|| ParseError::UnresolvedPronoun {
                 clause,
                 pronoun: pronoun.to_string(),
