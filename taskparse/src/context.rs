@@ -219,7 +219,10 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
                 !is_possessive_or_determiner(n) && prep_at(&words[i + 1..]).is_none()
             });
         if let Some(p) = prep_at(&words[i..]).filter(|_| !infinitive) {
-            let qualifies = last_np.is_some() && matches!(p.kind, PrepKind::Rel(_));
+            // `the bowl on the box` qualifies the bowl; `the plate at the front of the stove` more likely says
+            // where it should be, so a directional relation names a place of its own.
+            let qualifies =
+                last_np.is_some() && matches!(p.kind, PrepKind::Rel(r) if !r.is_directional());
             prep_text = words[i..i + p.len]
                 .iter()
                 .filter(|w| !is_possessive_or_determiner(w))

@@ -18,8 +18,8 @@
 use crate::context::{mentions, Mention};
 use crate::lexer::{COMMA, STOP};
 use crate::lexicon::{
-    is_copula, is_possessive_or_determiner, is_subordinator, prep_at, state_action, verb_at,
-    Action, PrepKind,
+    is_copula, is_filler, is_possessive_or_determiner, is_subordinator, prep_at, state_action,
+    verb_at, Action, PrepKind,
 };
 
 /// One sentence after the rules: the command's tokens, and the noun phrases of the preamble it dropped, which a
@@ -35,14 +35,87 @@ pub(crate) struct Sentence {
 /// Applies the four rules to every sentence of `tokens`.
 pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let mut out = Vec::new();
+    let tokens = there_as_place(tokens);
     for sentence in tokens.split(|t| t == STOP) {
-        let s = drop_alternatives(sentence.to_vec());
+        let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
         let s = goal_statement(&s).unwrap_or(s);
         let (preamble, s) = split_preamble(s);
         out.push(Sentence {
             context: mentions(&strs(&preamble)),
             tokens: drop_adjuncts(with_state(s)),
         });
+    }
+    out
+}
+
+/// `… please take care of that`, `… could you handle it`, `… lets do that`: a verb phrase whose object is the
+/// sentence's own goal (a pro-form) repeats the request and is no command of its own; it is dropped, so the
+/// statement before it is read as the goal it names.
+pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
+    let pro = |w: &str| matches!(w, "that" | "this" | "it" | "so");
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        let len = match &words[i..] {
+            ["take", "care", "of", w, ..] if pro(w) => 4,
+            ["handle" | "handling" | "do" | "manage", w, ..] if pro(w) => 2,
+            ["handle" | "handling", "both", "items", ..] => 3,
+            ["make", "that" | "this" | "the", "adjustment" | "change", ..] => 3,
+            _ => 0,
+        };
+        // Only at the end of the sentence or before `for me`, `please`, `now`: elsewhere the verb has an object.
+        let end = (i + len..words.len())
+            .find(|&j| !(is_filler(words[j]) || matches!(words[j], "for" | "me" | "us")))
+            .unwrap_or(words.len());
+        if len > 0 && i > 0 && end == words.len() {
+            tokens.truncate(i);
+            break;
+        }
+        i += 1;
+    }
+    tokens
+}
+
+/// `The bowl belongs in the basket please put it there`: `there` stands for the place last named, and is
+/// replaced by its prepositional phrase (`in the basket`); existential `there is` stays.
+pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
+    let mut last_place: Option<Vec<String>> = None;
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        if let Some(p) = prep_at(&words[i..]).filter(|p| matches!(p.kind, PrepKind::Rel(_))) {
+            // The phrase: the preposition, then determiners and words up to what cannot be in a noun phrase.
+            let mut j = i + p.len;
+            while j < words.len()
+                && !(words[j] == COMMA
+                    || words[j] == STOP
+                    || crate::lexicon::is_conjunction(words[j])
+                    || is_filler(words[j])
+                    || is_subordinator(words[j])
+                    || matches!(
+                        words[j],
+                        "it" | "them" | "there" | "not" | "could" | "would"
+                    )
+                    || prep_at(&words[j..]).is_some()
+                    || command_at(&words, j))
+            {
+                j += 1;
+            }
+            if j > i + p.len && !p.elided {
+                last_place = Some(tokens[i..j].to_vec());
+            }
+        }
+        let existential = matches!(words.get(i + 1), Some(&("is" | "are" | "was")));
+        if words[i] == "there" && !existential {
+            if let Some(place) = &last_place {
+                out.extend(place.iter().cloned());
+                i += 1;
+                continue;
+            }
+        }
+        out.push(tokens[i].clone());
+        i += 1;
     }
     out
 }
@@ -58,14 +131,93 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         return false;
     }
     // `get organized`, `get started`: `get` with a participle is a change of state, not a fetch.
-    let get_state = words[i] == "get" && words.get(i + 1).is_some_and(|w| w.ends_with("ed"));
+    let get_state = words[i] == "get"
+        && words
+            .get(i + 1)
+            .is_some_and(|w| w.ends_with("ed") || matches!(*w, "ready" | "going" | "set"));
+    // `take care to put …`: a lead-in, not a fetch.
+    let take_care = words[i] == "take" && words.get(i + 1) == Some(&"care");
+    let prev = i.checked_sub(1).map(|j| words[j]);
+    // `is getting soft`, `needs relocating`: a gerund after a copula is a progressive, after `need` a passive
+    // complement; neither is a command.
+    let gerund = words[i].ends_with("ing") && crate::lexicon::verb_kind(words[i]).is_none();
+    let complement = gerund
+        && prev.is_some_and(|p| {
+            is_copula(p)
+                || matches!(
+                    p,
+                    "was" | "were" | "needs" | "need" | "requires" | "require"
+                )
+        });
+    // `the table setting we need`, `in the wrong place please …`: a verb with no object after `det word` is the
+    // head of that noun phrase.
+    let compound_head = i >= 2
+        && is_possessive_or_determiner(words[i - 2])
+        && !is_closed_class(words[i - 1])
+        && verb_at(&words[i - 1..]).is_none()
+        && words.get(i + 1).is_some_and(|n| {
+            is_filler(n)
+                || is_subordinator(n)
+                || crate::lexicon::is_conjunction(n)
+                || matches!(*n, COMMA | "we" | "i" | "you")
+        });
     verb_at(&words[i..]).is_some()
         && !get_state
-        && (i == 0 || !is_possessive_or_determiner(words[i - 1]))
+        && !take_care
+        && !complement
+        && !compound_head
+        && prev.is_none_or(|p| !is_possessive_or_determiner(p))
 }
 
-/// `not X or Y just Z` → `Z`; `not X or Y` at the end of a sentence is dropped.
-pub(crate) fn drop_alternatives(mut tokens: Vec<String>) -> Vec<String> {
+/// Words that are no noun of a phrase: conjunctions, prepositions, pronouns and the sentence's punctuation.
+fn is_closed_class(word: &str) -> bool {
+    word == COMMA
+        || crate::lexicon::is_conjunction(word)
+        || prep_at(&[word]).is_some()
+        || is_filler(word)
+        || is_subordinator(word)
+        || matches!(word, "it" | "them" | "you" | "we" | "i" | "not" | "to")
+}
+
+/// `not X or Y just Z` → `Z`; `not X or Y` at the end of a sentence is dropped; so is a contrast with one
+/// rejected thing after what it is contrasted with (`from the table not the mustard`, `in the microwave not the
+/// oven`, `the top drawer not the bottom one`).
+pub(crate) fn drop_alternatives(tokens: Vec<String>) -> Vec<String> {
+    drop_contrast(drop_disjunctions(tokens))
+}
+
+fn drop_contrast(mut tokens: Vec<String>) -> Vec<String> {
+    let mut i = 1;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        let contrast = words[i] == "not"
+            && words
+                .get(i + 1)
+                .is_some_and(|w| crate::lexicon::is_article(w) || matches!(*w, "that" | "this"))
+            && !is_closed_class(words[i - 1])
+            && !is_copula(words[i - 1])
+            && !matches!(
+                words[i - 1],
+                "do" | "does" | "dont" | "is" | "are" | "will" | "should"
+            );
+        if contrast {
+            let end = (i + 1..words.len())
+                .find(|&j| {
+                    matches!(
+                        words[j],
+                        COMMA | "and" | "then" | "so" | "but" | "just" | "only"
+                    ) || command_at(&words, j)
+                })
+                .unwrap_or(words.len());
+            tokens.drain(i..end);
+            continue;
+        }
+        i += 1;
+    }
+    tokens
+}
+
+fn drop_disjunctions(mut tokens: Vec<String>) -> Vec<String> {
     loop {
         let words = strs(&tokens);
         let Some(not) = words.iter().position(|w| *w == "not") else {
@@ -113,7 +265,22 @@ fn is_statement_filler(word: &str) -> bool {
             | "left"
             | "fully"
             | "completely"
+            | "both"
+            | "all"
+            | "stowed"
+            | "away"
     )
+}
+
+/// `contains`, `holds`, `includes`, and `has` before what it has (`the basket has both the soup and …`).
+fn is_containing(words: &[&str], i: usize) -> bool {
+    match words[i] {
+        "contains" | "contain" | "holds" | "includes" | "include" => true,
+        "has" => words.get(i + 1).is_some_and(|n| {
+            is_possessive_or_determiner(n) || crate::lexicon::quantifier(n).is_some()
+        }),
+        _ => false,
+    }
 }
 
 /// Modals and auxiliaries that may end a stated goal's subject (`the soup needs to go …`).
@@ -134,7 +301,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     let first_command = (0..words.len()).find(|&i| command_at(&words, i));
     let pivot = (0..words.len()).find(|&i| {
         is_copula(words[i])
-            || matches!(words[i], "contains" | "holds")
+            || is_containing(&words, i)
             || (matches!(words[i], "need" | "want" | "like" | "have") && i + 1 < words.len())
     })?;
     if first_command.is_some_and(|c| c < pivot) {
@@ -193,25 +360,37 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
         .into_iter()
         .filter(|w| !matches!(*w, "you" | "to" | "have" | "has" | "get" | "gets"))
         .collect();
-    // `the soup needs to go in the basket`, `the bowl should go …`: the modal is not part of the subject.
+    // `the soup needs to go in the basket`, `the bowl should go …`, `could both pots be placed …`: the modal is
+    // not part of the subject.
     while subject.last().is_some_and(|w| is_modal(w)) {
         subject.pop();
+    }
+    while subject.first().is_some_and(|w| is_modal(w)) {
+        subject.remove(0);
     }
     if subject.is_empty() {
         return None;
     }
-    if matches!(words[pivot], "contains" | "holds") {
+    if is_containing(&words, pivot) {
         let mut out = vec!["put"];
-        out.extend(&rest);
+        // `the basket has both the soup and the sauce in it`: the container is said once.
+        let rest = match rest.as_slice() {
+            [head @ .., "in" | "inside", "it"] => head,
+            all => all,
+        };
+        out.extend(rest);
         out.push("in");
         out.extend(&subject);
         return Some(out.into_iter().map(String::from).collect());
     }
     let mut k = 0;
-    // `ends up`, `is turned on`, `to be on`: fillers, except a particle the state needs.
+    // `ends up`, `is turned on`, `to be on`, `should be picked up and placed in`: fillers and participles of
+    // placing verbs, except a particle the state needs.
     while k < rest.len()
         && (is_statement_filler(rest[k])
+            || is_participle(rest[k])
             || matches!(rest[k], "be" | "been")
+            || (rest[k] == "and" && rest.get(k + 1).is_some_and(|w| is_participle(w)))
             || (rest[k] == "to" && rest.get(k + 1) == Some(&"be")))
         && state_action(rest[k], rest.get(k + 1).copied()).is_none()
     {
@@ -241,8 +420,36 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     Some(out.into_iter().map(String::from).collect())
 }
 
+/// A spatial preposition, or `from` before one (`moved from the box to the plate`).
 fn prep_relation_at(words: &[&str]) -> bool {
-    prep_at(words).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_)))
+    match prep_at(words) {
+        Some(p) if matches!(p.kind, PrepKind::Rel(_)) => true,
+        Some(p) if p.kind == PrepKind::From => (p.len..words.len())
+            .any(|j| prep_at(&words[j..]).is_some_and(|q| matches!(q.kind, PrepKind::Rel(_)))),
+        _ => false,
+    }
+}
+
+/// The past participle of a verb the parser knows, by spelling (`picked`, `placed`, `moved`, `relocated`,
+/// `dropped`), or an irregular one (`put`, `set`, `taken`).
+fn is_participle(word: &str) -> bool {
+    if matches!(word, "taken" | "brought" | "laid" | "stowed") {
+        return true;
+    }
+    let Some(stem) = word.strip_suffix("ed") else {
+        return false;
+    };
+    let b = stem.as_bytes();
+    let undoubled =
+        (b.len() >= 3 && b[b.len() - 1] == b[b.len() - 2]).then(|| &stem[..stem.len() - 1]);
+    [
+        Some(stem.to_string()),
+        Some(format!("{stem}e")),
+        undoubled.map(String::from),
+    ]
+    .into_iter()
+    .flatten()
+    .any(|s| verb_at(&[s.as_str()]).is_some())
 }
 
 /// Splits the sentence at its first command: (the preamble, the command and what follows).
@@ -331,11 +538,31 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
         let prohibition = matches!(w, "dont" | "never" | "avoid")
             && words.get(i + 1) != Some(&"forget")
             || (w == "do" && words.get(i + 1) == Some(&"not"));
-        let tag = matches!(
-            w,
-            "can" | "could" | "would" | "will" | "thanks" | "thank" | "yes"
-        ) || (w == "i" && !command_at(&words, i + 1));
-        if is_subordinator(w) || prohibition || tag {
+        // `… could you handle that`, but not the noun of `the can of soup`.
+        let tag = (matches!(w, "can" | "could" | "would" | "will")
+            && words
+                .get(i + 1)
+                .is_some_and(|n| matches!(*n, "you" | "we" | "i" | "they" | "someone")))
+            || matches!(w, "thanks" | "thank" | "yes")
+            || (matches!(w, "i" | "we") && !command_at(&words, i + 1));
+        // `being careful not to chip it`, `making sure not to drop it`: a participial adjunct.
+        let participial = w == "being"
+            || (matches!(w, "making" | "taking")
+                && words
+                    .get(i + 1)
+                    .is_some_and(|n| matches!(*n, "sure" | "care")));
+        // `to complete the set`, `to keep it cool`: a purpose, `to` and a verb with an object of its own.
+        let purpose = w == "to"
+            && words.get(i + 1).is_some_and(|v| {
+                !is_possessive_or_determiner(v)
+                    && prep_at(&words[i + 1..]).is_none()
+                    && !is_closed_class(v)
+            })
+            && !command_at(&words, i + 1)
+            && words
+                .get(i + 2)
+                .is_some_and(|o| is_possessive_or_determiner(o) || matches!(*o, "it" | "them"));
+        if is_subordinator(w) || prohibition || tag || participial || purpose {
             let end = (i + 1..words.len())
                 .find(|&j| boundary_at(&words, j))
                 .unwrap_or(words.len());
@@ -439,6 +666,100 @@ mod tests {
         assert_eq!(
             run("The soup needs to be in the basket"),
             "put the soup in the basket"
+        );
+    }
+
+    #[test]
+    fn there_stands_for_the_place_last_named() {
+        assert_eq!(
+            run("The bowl belongs in the basket please put it there"),
+            "put it in the basket"
+        );
+        // Existential `there is` stays; with no place named before, so does `there`.
+        assert_eq!(
+            run("put the bowl on the plate there is room"),
+            "put the bowl on the plate there is room"
+        );
+        assert_eq!(run("put it there"), "put it there");
+    }
+
+    #[test]
+    fn a_verb_phrase_repeating_the_request_is_dropped() {
+        assert_eq!(
+            run("The middle drawer needs to be opened please take care of that"),
+            "open the middle drawer please"
+        );
+        assert_eq!(
+            run("The bowl needs to be relocated from the box to the plate would you handle that"),
+            "put the bowl from the box to the plate"
+        );
+        // With an object of its own, `take` is a command.
+        assert_eq!(run("take care of the bowl"), "take care of the bowl");
+    }
+
+    #[test]
+    fn a_contrast_with_one_rejected_thing_is_dropped() {
+        assert_eq!(
+            run("Pick up the ketchup from the table not the mustard and put it in the basket"),
+            "Pick up the ketchup from the table and put it in the basket".to_lowercase()
+        );
+        assert_eq!(
+            run("Open the top drawer not the bottom one and then put the bowl inside"),
+            "open the top drawer and then put the bowl inside"
+        );
+        // `is not`, `do not` are no contrast.
+        let kept = tokenize("the bowl is not the blue one and do not the");
+        assert_eq!(drop_alternatives(kept.clone()), kept);
+    }
+
+    #[test]
+    fn participial_and_purpose_adjuncts_are_dropped() {
+        assert_eq!(
+            run("Put the bowl on the cabinet being careful not to chip it"),
+            "put the bowl on the cabinet"
+        );
+        assert_eq!(
+            run("place it in the basket to complete the set"),
+            "place it in the basket"
+        );
+        // `to` before a command is no purpose: `remember to close the door`.
+        assert_eq!(
+            run("place the mug in the microwave and remember to close the door"),
+            "place the mug in the microwave and remember to close the door"
+        );
+    }
+
+    #[test]
+    fn verbs_that_are_no_command_where_they_stand() {
+        let words = |s: &'static str| s.split(' ').collect::<Vec<_>>();
+        // A progressive after a copula, a gerund after `need`, the head of `det word verb`.
+        assert!(!command_at(&words("the butter is getting soft"), 3));
+        assert!(!command_at(
+            &words("the bowl needs relocating pick it up"),
+            3
+        ));
+        assert!(!command_at(&words("for the table setting we need"), 3));
+        assert!(!command_at(&words("please take care to put it"), 1));
+        assert!(command_at(
+            &words("after washing your hands open microwave"),
+            4
+        ));
+        assert!(command_at(&words("would you mind picking up the soup"), 3));
+    }
+
+    #[test]
+    fn containers_that_have_things_are_goals() {
+        assert_eq!(
+            run("Make sure the basket has both the soup and the sauce in it"),
+            "put both the soup and the sauce in the basket"
+        );
+        assert_eq!(
+            run("Ensure the basket includes the butter"),
+            "put the butter in the basket"
+        );
+        assert_eq!(
+            run("Could both moka pots be placed on the stove"),
+            "put both moka pots on the stove"
         );
     }
 

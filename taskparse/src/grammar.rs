@@ -166,7 +166,21 @@ pub(crate) fn parse_clause(
     words.drain(..start.min(words.len()));
     // Fillers and determiners carry nothing for the plan wherever they sit; dropping them before parsing, rather
     // than skipping them on the way, keeps `the top a open` and `top open` the same phrase.
-    words.retain(|w| !is_filler(w) && !is_determiner(w));
+    // Which words had a determiner before them: `made of cocoa and milk` continues a description, `the can of
+    // soup and the package of cheese` names two things.
+    let mut det_before = Vec::with_capacity(words.len());
+    let mut after_det = false;
+    words.retain(|w| {
+        let det = is_determiner(w);
+        let keep = !is_filler(w) && !det;
+        if keep {
+            det_before.push(after_det);
+            after_det = false;
+        } else if det {
+            after_det = true;
+        }
+        keep
+    });
     if words.iter().all(|w| *w == COMMA) {
         return Ok(None);
     }
@@ -178,6 +192,7 @@ pub(crate) fn parse_clause(
     let verb = words[..verb_len].join(" ");
     let mut cur = Cursor {
         words,
+        det_before,
         at: verb_len,
         clause: index,
         kind,
@@ -219,6 +234,16 @@ pub(crate) fn parse_clause(
     let action = match (kind, particle) {
         (VerbKind::Fixed(a), _) => a,
         (VerbKind::Slide, p) => p.unwrap_or(Action::Push),
+        // `secure it in the basket` places it; `secure the door`, with nowhere to put it, fastens it shut.
+        (VerbKind::Secure, Some(a)) => a,
+        (VerbKind::Secure, None)
+            if items
+                .iter()
+                .any(|i| i.pps.iter().any(|p| p.relation().is_some())) =>
+        {
+            Action::Transfer
+        }
+        (VerbKind::Secure, None) => Action::Close,
         (VerbKind::OnOff, Some(a)) => a,
         (VerbKind::OnOff, None) => {
             return Err(ParseError::MissingParticle {

@@ -32,10 +32,13 @@ pub(crate) enum VerbKind {
     OnOff,
     /// `push`, `slide`, `pull`: a push unless an `open`/`closed`/`shut` particle makes it an articulation.
     Slide,
+    /// `secure`, `fasten`: a placement (`secure it in the basket`) unless a `shut`/`closed` particle makes it a
+    /// closing (`secure it shut`).
+    Secure,
 }
 
 /// The kind of a verb's base form, if it is one this parser knows.
-fn verb_kind(word: &str) -> Option<VerbKind> {
+pub(crate) fn verb_kind(word: &str) -> Option<VerbKind> {
     use Action::*;
     Some(match word {
         "put" | "place" | "set" | "stack" | "move" | "drop" | "insert" | "transfer" | "bring"
@@ -43,7 +46,10 @@ fn verb_kind(word: &str) -> Option<VerbKind> {
         | "add" | "store" | "arrange" | "return" | "situate" | "shift" => VerbKind::Fixed(Transfer),
         "pick" | "grab" | "take" | "lift" | "grasp" | "get" | "fetch" | "retrieve" | "collect"
         | "raise" | "seize" => VerbKind::Fixed(Acquire),
-        "push" | "slide" | "shove" | "nudge" | "pull" | "drag" => VerbKind::Slide,
+        "push" | "slide" | "shove" | "nudge" | "pull" | "drag" | "thrust" | "propel" => {
+            VerbKind::Slide
+        }
+        "secure" | "fasten" => VerbKind::Secure,
         "open" => VerbKind::Fixed(Open),
         "close" | "shut" | "seal" => VerbKind::Fixed(Close),
         "turn" | "switch" | "flip" | "power" => VerbKind::OnOff,
@@ -94,6 +100,7 @@ pub(crate) fn particle_action(kind: VerbKind, word: &str) -> Option<Action> {
         (VerbKind::Slide, "closed" | "shut") => Some(Action::Close),
         // `pull out the drawer`, `slide out the compartment`.
         (VerbKind::Slide, "out") => Some(Action::Open),
+        (VerbKind::Secure, "closed" | "shut") => Some(Action::Close),
         _ => None,
     }
 }

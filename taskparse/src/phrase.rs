@@ -14,6 +14,8 @@ use crate::plan::Relation;
 pub(crate) struct Cursor<'a> {
     /// The clause's words, verb first.
     pub words: Vec<&'a str>,
+    /// For each word, whether a determiner stood before it (determiners are not among `words`).
+    pub det_before: Vec<bool>,
     /// The next word to read.
     pub at: usize,
     /// The clause index, for errors.
@@ -129,6 +131,7 @@ impl<'a> Cursor<'a> {
         };
         let bare = next != COMMA
             && !is_determiner(next)
+            && !self.det_before.get(self.at + 1).copied().unwrap_or(false)
             && !crate::lexicon::is_possessive_or_determiner(next)
             && quantifier(next).is_none()
             && !matches!(next, "it" | "them" | "they" | "not")
@@ -224,12 +227,35 @@ impl<'a> Cursor<'a> {
         if first.is_empty() {
             return Landmark::It;
         }
-        if prep.kind == PrepKind::Rel(Relation::Between) && self.peek() == Some("and") {
+        if prep.kind == PrepKind::Rel(Relation::Between) {
             let save = self.at;
-            self.at += 1;
-            let second = self.noun_phrase();
-            if !second.is_empty() {
-                return Landmark::Pair(first, second);
+            // `between the dish used for serving food and the ramekin`: the first landmark's describing phrases
+            // come before the `and`.
+            let mut first = first.clone();
+            let outer = self.in_modifier;
+            self.in_modifier = true;
+            while self.peek() != Some("and") {
+                match prep_at(self.rest()) {
+                    Some(p) if !matches!(p.kind, PrepKind::Rel(_)) => {}
+                    _ => break,
+                }
+                let Some(pp) = self.prep_phrases().into_iter().next() else {
+                    break;
+                };
+                if pp.prep.kind != PrepKind::Purpose {
+                    first.extend(pp.text);
+                    if let Landmark::Phrase(w) | Landmark::Position(w) = pp.land {
+                        first.extend(w);
+                    }
+                }
+            }
+            self.in_modifier = outer;
+            if self.peek() == Some("and") {
+                self.at += 1;
+                let second = self.noun_phrase();
+                if !second.is_empty() {
+                    return Landmark::Pair(first, second);
+                }
             }
             self.at = save;
         }

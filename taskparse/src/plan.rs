@@ -57,6 +57,17 @@ impl Relation {
     }
 }
 
+impl Relation {
+    /// Whether it places by a direction (`to the left of`, `in front of`, `behind`) rather than by contact or
+    /// nearness.
+    pub(crate) fn is_directional(self) -> bool {
+        matches!(
+            self,
+            Relation::LeftOf | Relation::RightOf | Relation::FrontOf | Relation::Behind
+        )
+    }
+}
+
 impl fmt::Display for Relation {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.as_str())

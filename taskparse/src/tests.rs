@@ -482,3 +482,48 @@ fn a_pronoun_may_name_a_thing_of_the_dropped_preamble() {
         Err(ParseError::UnresolvedPronoun { .. })
     ));
 }
+
+#[test]
+fn secure_places_or_closes() {
+    assert_eq!(
+        steps("secure the milk in the basket"),
+        [pp("milk", "basket", Relation::In)]
+    );
+    assert_eq!(
+        steps("put the mug in the microwave and secure the door"),
+        [
+            pp("mug", "microwave", Relation::In),
+            Step::Close {
+                object: "door of microwave".into()
+            }
+        ]
+    );
+    assert_eq!(
+        steps("put the bowl in the drawer and secure it shut"),
+        [
+            pp("bowl", "drawer", Relation::In),
+            Step::Close {
+                object: "drawer".into()
+            }
+        ]
+    );
+}
+
+#[test]
+fn between_keeps_the_first_landmarks_description() {
+    assert_eq!(
+        steps("pick up the bowl between the dish used for serving food and the ramekin and place it on the plate"),
+        [pp("bowl between dish used and ramekin", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn and_before_a_determiner_starts_another_object_even_in_a_description() {
+    assert_eq!(
+        steps("place the can of soup with letter pasta and the box of cheese into the basket"),
+        [
+            pp("can of soup with letter pasta", "basket", Relation::In),
+            pp("box of cheese", "basket", Relation::In)
+        ]
+    );
+}
