@@ -70,6 +70,11 @@ pub fn set_hint(hint: impl Into<String>) {
 pub fn stop_now(signal: i32) -> ! {
     let hint = HINT.lock().map(|h| h.clone()).unwrap_or_default();
     eprintln!("\nerror: {}", EvalError::Interrupted { signal, hint });
+    // Workers still inside an episode keep running while `exit` runs the C++ runtime's exit handlers, which
+    // tear down libtorch's operator registry: a BcPolicy worker's next tensor op then fails, and its panic
+    // ("Could not run 'aten::zeros' with arguments from the 'CPU' backend") followed this message. Their
+    // episodes are abandoned anyway (they rerun on resume), so from here on a panic has nothing to say.
+    std::panic::set_hook(Box::new(|_| {}));
     std::process::exit(i32::from(exit_code(signal)))
 }
 
