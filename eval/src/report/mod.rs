@@ -153,6 +153,7 @@ pub fn report_with(
     let (attr, attr_eps) = attribution::attribution_tables(&paired, &options.attribution);
     let tables = [
         success::table1(&paired, &counts),
+        success::arm_table(&paired),
         success::level_table(&levels),
         chain::table3(arm(Arm::Baseline)),
         success::table4(&paired),

@@ -21,11 +21,13 @@ impl Pair<'_> {
     /// Perturbation category (the same in both arms, checked).
     #[must_use]
     pub fn category(&self) -> &str {
-        // A LIBERO-plus variant that is not LIBERO-plus's own episode is counted in a row of its own.
-        match &self.baseline.liberoplus {
-            Some(l) if !l.exact => &l.row,
-            _ => &self.baseline.category,
-        }
+        row(self.baseline)
+    }
+
+    /// A LIBERO-plus variant run with a rule-drawn substitute (`exact: false`), not LIBERO-plus's own episode.
+    #[must_use]
+    pub fn substitute(&self) -> bool {
+        substitute(self.baseline)
     }
 
     /// Baseline failed, ProbeAct succeeded (McNemar's b).
@@ -39,6 +41,22 @@ impl Pair<'_> {
     pub fn broken(&self) -> bool {
         self.baseline.success && !self.probeact.success
     }
+}
+
+/// The table row a record is counted in: its category, or for a LIBERO-plus variant that is not LIBERO-plus's
+/// own episode (a rule-drawn substitute) a row of its own, never mixed into LIBERO-plus's numbers.
+#[must_use]
+pub fn row(r: &EpisodeRecord) -> &str {
+    match &r.liberoplus {
+        Some(l) if !l.exact => &l.row,
+        _ => &r.category,
+    }
+}
+
+/// Whether `r` is a LIBERO-plus variant run with a rule-drawn substitute (`exact: false`).
+#[must_use]
+pub fn substitute(r: &EpisodeRecord) -> bool {
+    r.liberoplus.as_ref().is_some_and(|l| !l.exact)
 }
 
 /// Counts of what did not enter the pairs, per category.
@@ -61,6 +79,8 @@ pub struct Paired<'a> {
     pub excluded: BTreeMap<String, Excluded>,
     /// Every non-errored record of each arm (paired or not), for the per-arm chain tables.
     pub finished: BTreeMap<Arm, Vec<&'a EpisodeRecord>>,
+    /// The rows ([`row`]) of LIBERO-plus substitutes, counted apart from LIBERO-plus's own episodes.
+    pub substitute_rows: BTreeSet<String>,
 }
 
 fn config(reason: String) -> EvalError {
@@ -127,6 +147,11 @@ pub fn pair(records: &[EpisodeRecord]) -> Result<Paired<'_>, EvalError> {
         pairs: Vec::new(),
         excluded: BTreeMap::new(),
         finished: BTreeMap::new(),
+        substitute_rows: records
+            .iter()
+            .filter(|r| substitute(r))
+            .map(|r| row(r).to_string())
+            .collect(),
     };
     for r in records.iter().filter(|r| r.error.is_none()) {
         out.finished.entry(r.arm).or_default().push(r);
@@ -138,7 +163,7 @@ pub fn pair(records: &[EpisodeRecord]) -> Result<Paired<'_>, EvalError> {
         let b = by_key.get(&(id, Arm::Baseline)).copied();
         let p = by_key.get(&(id, Arm::Probeact)).copied();
         let Some(any) = b.or(p) else { continue };
-        let ex = out.excluded.entry(any.category.clone()).or_default();
+        let ex = out.excluded.entry(row(any).to_string()).or_default();
         match (b, p) {
             (Some(b), Some(p)) => {
                 // The manifest's fields always; the task index only when both arms ran (a record of an

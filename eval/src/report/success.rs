@@ -6,7 +6,15 @@ use std::collections::BTreeMap;
 use super::pairing::{Pair, Paired};
 use super::stats::{mcnemar_exact, mean, wilson};
 use super::table::{opt, pct, Table};
-use crate::benchmark::EpisodeRecord;
+use crate::benchmark::{Arm, EpisodeRecord};
+
+/// The total row's name.
+pub const TOTAL: &str = "total";
+/// With LIBERO-plus substitutes present: the total over LIBERO-plus's own episodes (and any that are not
+/// LIBERO-plus variants).
+pub const TOTAL_OWN: &str = "total, LIBERO-plus's own episodes";
+/// With LIBERO-plus substitutes present: the total over the substitutes.
+pub const TOTAL_SUBSTITUTES: &str = "total, substitutes";
 
 /// Paired success counts of one category (or the total).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -53,24 +61,36 @@ pub fn category_counts(paired: &Paired<'_>) -> Vec<CategoryCounts> {
         .iter()
         .map(|(c, v)| CategoryCounts::of(c, v))
         .collect();
-    let all: Vec<&Pair<'_>> = paired.pairs.iter().collect();
-    out.push(CategoryCounts::of("total", &all));
+    out.extend(totals(&paired.pairs.iter().collect::<Vec<_>>()));
     out
+}
+
+/// The total row; with LIBERO-plus substitutes among the pairs, two: LIBERO-plus's own episodes (with any
+/// episode that is not a LIBERO-plus variant) and the substitutes, never one sum of both.
+fn totals(pairs: &[&Pair<'_>]) -> Vec<CategoryCounts> {
+    let (subs, own): (Vec<&Pair<'_>>, Vec<&Pair<'_>>) = pairs.iter().partition(|p| p.substitute());
+    if subs.is_empty() {
+        vec![CategoryCounts::of(TOTAL, &own)]
+    } else {
+        vec![
+            CategoryCounts::of(TOTAL_OWN, &own),
+            CategoryCounts::of(TOTAL_SUBSTITUTES, &subs),
+        ]
+    }
 }
 
 /// Per-level counts (`level 1`, `level 2`, ...; levels from the manifest), the total last.
 #[must_use]
 pub fn level_counts(paired: &Paired<'_>) -> Vec<CategoryCounts> {
     let mut by_level: BTreeMap<u8, Vec<&Pair<'_>>> = BTreeMap::new();
-    for p in &paired.pairs {
+    for p in paired.pairs.iter().filter(|p| !p.substitute()) {
         by_level.entry(p.baseline.level).or_default().push(p);
     }
     let mut out: Vec<CategoryCounts> = by_level
         .iter()
         .map(|(l, v)| CategoryCounts::of(&format!("level {l}"), v))
         .collect();
-    let all: Vec<&Pair<'_>> = paired.pairs.iter().collect();
-    out.push(CategoryCounts::of("total", &all));
+    out.extend(totals(&paired.pairs.iter().collect::<Vec<_>>()));
     out
 }
 
@@ -108,6 +128,7 @@ pub fn level_table(counts: &[CategoryCounts]) -> Table {
         "Levels as the manifest records them (1 = mildest). Same pairs, intervals \
             and test as Table 1.",
     );
+    t.note("LIBERO-plus substitutes (`exact: false`) are left out of the level rows; they are in their own total.");
     t
 }
 
@@ -138,14 +159,23 @@ pub fn table1(paired: &Paired<'_>, counts: &[CategoryCounts]) -> Table {
         ],
     );
     for c in counts {
-        let ex = if c.category == "total" {
-            paired.excluded.values().fold((0, 0, 0), |a, e| {
-                (
-                    a.0 + e.errored_baseline,
-                    a.1 + e.errored_probeact,
-                    a.2 + e.unpaired,
-                )
-            })
+        let total = |subs: bool| {
+            paired
+                .excluded
+                .iter()
+                .filter(|(row, _)| paired.substitute_rows.contains(*row) == subs)
+                .fold((0, 0, 0), |a, (_, e)| {
+                    (
+                        a.0 + e.errored_baseline,
+                        a.1 + e.errored_probeact,
+                        a.2 + e.unpaired,
+                    )
+                })
+        };
+        let ex = if c.category == TOTAL || c.category == TOTAL_OWN {
+            total(false)
+        } else if c.category == TOTAL_SUBSTITUTES {
+            total(true)
         } else {
             paired.excluded.get(&c.category).map_or((0, 0, 0), |e| {
                 (e.errored_baseline, e.errored_probeact, e.unpaired)
@@ -170,6 +200,67 @@ pub fn table1(paired: &Paired<'_>, counts: &[CategoryCounts]) -> Table {
     t.note("rescued = baseline fail → ProbeAct success (b); broken = baseline success → ProbeAct fail (c); \
             exact two-sided McNemar p on b and c.");
     t.note("errored episodes are neither successes nor failures and are left out of every rate.");
+    t
+}
+
+/// Success of each arm on its own, per category: every finished record, paired or not (a baseline-only run,
+/// such as LIBERO-plus's baseline slice, has no pairs), LIBERO-plus substitutes in rows and a total of their
+/// own, and which renderers drew the episodes.
+#[must_use]
+pub fn arm_table(paired: &Paired<'_>) -> Table {
+    use super::pairing::{row, substitute};
+    let arms: Vec<Arm> = paired.finished.keys().copied().collect();
+    let mut cols = vec!["category".to_string()];
+    for a in &arms {
+        cols.push(format!("{} n", a.name()));
+        cols.push(format!("{} % [95% CI]", a.name()));
+    }
+    cols.push("renderers".into());
+    let cols: Vec<&str> = cols.iter().map(String::as_str).collect();
+    let mut t = Table::new(
+        "arms",
+        "Success per arm on its own (every finished episode)",
+        &cols,
+    );
+    let all: Vec<&EpisodeRecord> = paired.finished.values().flatten().copied().collect();
+    let mut rows: BTreeMap<&str, Vec<&EpisodeRecord>> = BTreeMap::new();
+    for r in &all {
+        rows.entry(row(r)).or_default().push(r);
+    }
+    let (subs, own): (Vec<&EpisodeRecord>, Vec<&EpisodeRecord>) =
+        all.iter().partition(|r| substitute(r));
+    let mut groups: Vec<(&str, Vec<&EpisodeRecord>)> = rows.into_iter().collect();
+    if subs.is_empty() {
+        groups.push((TOTAL, own));
+    } else {
+        groups.push((TOTAL_OWN, own));
+        groups.push((TOTAL_SUBSTITUTES, subs));
+    }
+    for (name, recs) in groups {
+        let mut cells = vec![name.to_string()];
+        for a in &arms {
+            let of: Vec<_> = recs.iter().filter(|r| r.arm == *a).collect();
+            let k = of.iter().filter(|r| r.success).count();
+            cells.push(of.len().to_string());
+            cells.push(rate_ci(k, of.len()));
+        }
+        let mut by_renderer: BTreeMap<&str, usize> = BTreeMap::new();
+        for r in &recs {
+            *by_renderer
+                .entry(r.renderer.as_deref().unwrap_or("none"))
+                .or_default() += 1;
+        }
+        cells.push(
+            by_renderer
+                .iter()
+                .map(|(k, n)| format!("{k}: {n}"))
+                .collect::<Vec<_>>()
+                .join("; "),
+        );
+        t.row(cells);
+    }
+    t.note("Not paired: each arm's rate is over its own finished (non-errored) episodes; Table 1 compares the arms.");
+    t.note("95 % Wilson score intervals. Renderers: episode-arms per renderer (the machine that drew them).");
     t
 }
 

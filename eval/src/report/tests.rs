@@ -452,3 +452,90 @@ fn repeat_table_measures_the_nearest_earlier_failure() {
         empty.to_csv()
     );
 }
+
+/// A LIBERO-plus record: `exact` or a rule-drawn substitute (its row `category · substitute`).
+fn liberoplus(mut r: EpisodeRecord, exact: bool, renderer: &str) -> EpisodeRecord {
+    let lp = probeact_sim_libero::liberoplus::LiberoPlusEpisode {
+        variant: format!("variant_{}", r.id),
+        exact,
+        missing: if exact {
+            vec![]
+        } else {
+            vec!["scene x".into()]
+        },
+    };
+    let category = r.category.clone();
+    r.liberoplus = Some(crate::benchmark::record::LiberoPlusRecord::new(
+        &lp,
+        &category,
+        !exact,
+        probeact_sim_libero::env::Instruction::Clean,
+    ));
+    r.renderer = Some(renderer.into());
+    r
+}
+
+/// By hand: camera exact 3 (2 successes, ids 0-2, NVIDIA), light substitutes 2 (1 success, ids 3-4, Mesa).
+/// A baseline-only run: no pairs, and the arm table has every row with the two totals kept apart.
+#[test]
+fn liberoplus_substitutes_get_rows_and_a_total_of_their_own() {
+    let recs: Vec<EpisodeRecord> = (0..5)
+        .map(|id| {
+            let (cat, exact, ok, gl) = match id {
+                0 | 1 => ("camera", true, true, "egl/nvidia"),
+                2 => ("camera", true, false, "egl/nvidia"),
+                3 => ("light", false, true, "egl/mesa"),
+                _ => ("light", false, false, "egl/mesa"),
+            };
+            liberoplus(synthetic(id, Arm::Baseline, cat, ok), exact, gl)
+        })
+        .collect();
+    let paired = pair(&recs).unwrap();
+    assert!(paired.pairs.is_empty());
+    let csv = success::arm_table(&paired).to_csv();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(rows[0].starts_with("camera,3,\"66.7 ["), "{csv}");
+    assert!(rows[0].ends_with(",egl/nvidia: 3"), "{csv}");
+    assert!(
+        rows[1].starts_with("light · substitute,2,\"50.0 ["),
+        "{csv}"
+    );
+    assert!(
+        rows[2].starts_with("\"total, LIBERO-plus's own episodes\",3,\"66.7 ["),
+        "{csv}"
+    );
+    assert!(
+        rows[3].starts_with("\"total, substitutes\",2,\"50.0 ["),
+        "{csv}"
+    );
+    assert!(rows[3].ends_with(",egl/mesa: 2"), "{csv}");
+    // Paired Table 1 of the same episodes with a ProbeAct arm: the totals are split the same way.
+    let mut both = recs.clone();
+    both.extend(recs.iter().map(|r| {
+        let mut p = r.clone();
+        p.arm = Arm::Probeact;
+        p.success = true;
+        p
+    }));
+    let paired = pair(&both).unwrap();
+    let counts = category_counts(&paired);
+    let names: Vec<(&str, usize, usize)> = counts
+        .iter()
+        .map(|c| (c.category.as_str(), c.n, c.baseline))
+        .collect();
+    assert_eq!(
+        names,
+        [
+            ("camera", 3, 2),
+            ("light · substitute", 2, 1),
+            (success::TOTAL_OWN, 3, 2),
+            (success::TOTAL_SUBSTITUTES, 2, 1)
+        ]
+    );
+    let levels = success::level_counts(&paired);
+    assert_eq!(
+        levels[0].n, 3,
+        "level rows count LIBERO-plus's own episodes only"
+    );
+}
