@@ -59,7 +59,8 @@ pub struct ManifestArgs {
     /// `--base-seed` and the step limit apply; `--scale`, `--per-category` and `--nominal` do not.
     #[arg(long, conflicts_with_all = ["per_category", "nominal"])]
     pub liberoplus: bool,
-    /// With `--liberoplus`: keep N variants, stratified by (category, level).
+    /// With `--liberoplus`: keep N variants, stratified by (category, level) and interleaved, so that any
+    /// prefix of the manifest (a run cut short) is itself close to stratified.
     #[arg(long, requires = "liberoplus")]
     pub sample: Option<usize>,
     /// With `--sample`: the seed of the choice.

@@ -98,7 +98,7 @@ fn name_key(seed: u64, name: &str) -> u64 {
     splitmix64(h ^ splitmix64(seed))
 }
 
-/// The stratified sample of `variants` (their order kept).
+/// The stratified sample of `variants`, interleaved: every prefix is itself close to stratified.
 pub fn stratified(variants: Vec<Variant>, sample: Sample) -> Vec<Variant> {
     let total = variants.len();
     if sample.n >= total {
@@ -125,19 +125,26 @@ pub fn stratified(variants: Vec<Variant>, sample: Sample) -> Vec<Variant> {
         alloc[i].0 += 1;
         left -= 1;
     }
-    let mut keep = vec![false; total];
-    for (n, _, k) in alloc {
+    // Each chosen variant's place: the j-th of a stratum's n sits at (j + ½)/n of the way through the sample,
+    // so every prefix holds each stratum near its proportional share: a run cut short, or P shards `id % P`
+    // progressing together (they cover a prefix), is still a stratified sample. A single shard need not be:
+    // a stratum spaced ~P apart can alias onto a few residues. Within a stratum the order is the seeded name
+    // order that chose them.
+    let mut place: Vec<Option<(f64, usize)>> = vec![None; total];
+    for (rank, (n, _, k)) in alloc.into_iter().enumerate() {
         let mut idx = strata[&k].clone();
         idx.sort_by_key(|&i| name_key(sample.seed, &variants[i].name));
-        for &i in idx.iter().take(n) {
-            keep[i] = true;
+        for (j, &i) in idx.iter().take(n).enumerate() {
+            place[i] = Some(((j as f64 + 0.5) / n as f64, rank));
         }
     }
-    variants
+    let mut chosen: Vec<((f64, usize), Variant)> = variants
         .into_iter()
-        .zip(keep)
-        .filter_map(|(v, k)| k.then_some(v))
-        .collect()
+        .zip(place)
+        .filter_map(|(v, p)| p.map(|p| (p, v)))
+        .collect();
+    chosen.sort_by(|a, b| a.0 .0.total_cmp(&b.0 .0).then(a.0 .1.cmp(&b.0 .1)));
+    chosen.into_iter().map(|(_, v)| v).collect()
 }
 
 /// The manifest of LIBERO-plus's variants of `suites` in `categories` (empty: all seven), optionally sampled.

@@ -285,6 +285,24 @@ fn manifest_lists_samples_and_reads_back() {
         let g = got.get(k).copied().unwrap_or(0) as f64;
         assert!((g - share).abs() < 1.0 + 1e-9, "{k:?}: {g} vs {share}");
     }
+    // interleaved: every prefix holds each stratum within 1.5 of its share of the prefix (a run cut short, or
+    // P shards `id % P` that progress together, which cover a prefix, is still stratified)
+    let share_of = |eps: &[&crate::perturb::Episode]| {
+        let mut got: BTreeMap<(Category, u8), f64> = BTreeMap::new();
+        for e in eps {
+            *got.entry((e.category, e.level)).or_default() += 1.0;
+        }
+        got
+    };
+    for m in (10..=240).step_by(10) {
+        let prefix: Vec<&crate::perturb::Episode> = a.episodes.iter().take(m).collect();
+        let got = share_of(&prefix);
+        for (k, n) in &full {
+            let share = m as f64 * 240.0 * *n as f64 / 2402.0 / 240.0;
+            let g = got.get(k).copied().unwrap_or(0.0);
+            assert!((g - share).abs() < 1.5, "prefix {m}, {k:?}: {g} vs {share}");
+        }
+    }
     let cams = build_manifest(&paths, &[Suite::Spatial], &[Category::Camera], None, 7).unwrap();
     assert!(cams
         .episodes
