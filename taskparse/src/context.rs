@@ -280,6 +280,13 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
         while np.len() > 1 && quantifier(&np[0]).is_some() {
             np.remove(0);
         }
+        if np.is_empty() {
+            // Nothing but `of`: no phrase, and the word is passed.
+            i = i.max(start + 1);
+            prep = None;
+            last_np = None;
+            continue;
+        }
         let head = np
             .iter()
             .position(|w| w == "of")

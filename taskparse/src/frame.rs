@@ -38,6 +38,7 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let tokens = there_as_place(tokens);
     for sentence in tokens.split(|t| t == STOP) {
         let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
+        let s = causative_state(s);
         let s = goal_statement(&s).unwrap_or(s);
         let (preamble, s) = split_preamble(s);
         out.push(Sentence {
@@ -46,6 +47,56 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
         });
     }
     out
+}
+
+/// `get the drawer open`, `keep the drawer open`, `have the stove turned on` → `open the drawer`, `turn on the
+/// stove`: a causative with a state at the end of its clause is the command that reaches the state.
+pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        if !matches!(words[i], "get" | "keep" | "have" | "leave") {
+            i += 1;
+            continue;
+        }
+        let end = (i + 1..words.len())
+            .find(|&j| {
+                boundary_at(&words, j)
+                    || prep_at(&words[j..]).is_some_and(|p| p.kind == PrepKind::Purpose)
+            })
+            .unwrap_or(words.len());
+        // The state, then nothing but fillers to the end of the clause.
+        let mut last = end;
+        while last > i + 2
+            && (is_filler(words[last - 1]) || matches!(words[last - 1], "at" | "all" | "times"))
+        {
+            last -= 1;
+        }
+        let found = [2, 1].into_iter().find_map(|n| {
+            let k = last.checked_sub(n).filter(|&k| k >= i + 2)?;
+            let (action, len) = state_action(words[k], words.get(k + 1).copied())?;
+            (k + len == last
+                && words[i + 1..k]
+                    .iter()
+                    .any(|w| !is_possessive_or_determiner(w)))
+            .then_some((k, len, action))
+        });
+        let Some((k, len, action)) = found else {
+            i += 1;
+            continue;
+        };
+        let verb: &[&str] = match action {
+            Action::Open => &["open"],
+            Action::Close => &["close"],
+            Action::TurnOn => &["turn", "on"],
+            _ => &["turn", "off"],
+        };
+        let mut replacement: Vec<String> = verb.iter().map(|w| w.to_string()).collect();
+        replacement.extend(tokens[i + 1..k].iter().cloned());
+        tokens.splice(i..k + len, replacement);
+        i += 1;
+    }
+    tokens
 }
 
 /// `… please take care of that`, `… could you handle it`, `… lets do that`: a verb phrase whose object is the
@@ -131,10 +182,18 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         return false;
     }
     // `get organized`, `get started`: `get` with a participle is a change of state, not a fetch.
+    // `get the meal started`: a participle of no placing verb after the object, too.
     let get_state = words[i] == "get"
-        && words
+        && (words
             .get(i + 1)
-            .is_some_and(|w| w.ends_with("ed") || matches!(*w, "ready" | "going" | "set"));
+            .is_some_and(|w| w.ends_with("ed") || matches!(*w, "ready" | "going" | "set"))
+            || (i + 2..words.len().min(i + 6))
+                .take_while(|&j| {
+                    !matches!(words[j], "and" | "then" | COMMA) && prep_at(&words[j..]).is_none()
+                })
+                .any(|j| {
+                    words[j].len() > 4 && words[j].ends_with("ed") && !is_participle(words[j])
+                }));
     // `take care to put …`: a lead-in, not a fetch.
     let take_care = words[i] == "take" && words.get(i + 1) == Some(&"care");
     let prev = i.checked_sub(1).map(|j| words[j]);
@@ -161,9 +220,26 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                 || crate::lexicon::is_conjunction(n)
                 || matches!(*n, COMMA | "we" | "i" | "you")
         });
+    // `when you get a chance`, `we place bowls on plates`: a verb with a subject states, it does not command;
+    // `could you put …` asks, and is one. `is set`, `dont set it anywhere`: a participle, a prohibition.
+    let stated = prev.is_some_and(|p| {
+        matches!(p, "i" | "we" | "they")
+            || (p == "you"
+                && !i.checked_sub(2).is_some_and(|j| {
+                    matches!(words[j], "could" | "can" | "would" | "will" | "please")
+                }))
+    });
+    let unasserted = prev.is_some_and(|p| is_copula(p) || matches!(p, "was" | "were" | "been"))
+        || words[..i]
+            .iter()
+            .rev()
+            .find(|w| !is_filler(w))
+            .is_some_and(|p| matches!(*p, "dont" | "never"));
     verb_at(&words[i..]).is_some()
         && !get_state
         && !take_care
+        && !stated
+        && !unasserted
         && !complement
         && !compound_head
         && prev.is_none_or(|p| !is_possessive_or_determiner(p))
@@ -340,10 +416,17 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
         if matches!(words[pivot], "need" | "want" | "like" | "have") {
             // `I need the stove turned on`: the subject runs to the participle or the state.
             let from = pivot + 1;
+            // `to have the stove turned on`: an infinitive's `to` is no place.
+            let infinitive = |j: usize| {
+                words[j] == "to"
+                    && words.get(j + 1).is_some_and(|n| {
+                        !is_possessive_or_determiner(n) && prep_at(&words[j + 1..]).is_none()
+                    })
+            };
             let stop = (from..words.len()).find(|&j| {
                 is_statement_filler(words[j])
                     || state_action(words[j], words.get(j + 1).copied()).is_some()
-                    || prep_relation_at(&words[j..])
+                    || (prep_relation_at(&words[j..]) && !infinitive(j))
             })?;
             // `I would like it if you could place the bowl …` states no goal: the command is inside it.
             if (from..stop).any(|j| command_at(&words, j)) {
@@ -358,7 +441,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
         };
     let mut subject: Vec<&str> = subject
         .into_iter()
-        .filter(|w| !matches!(*w, "you" | "to" | "have" | "has" | "get" | "gets"))
+        .filter(|w| !matches!(*w, "you" | "to" | "be" | "have" | "has" | "get" | "gets"))
         .collect();
     // `the soup needs to go in the basket`, `the bowl should go …`, `could both pots be placed …`: the modal is
     // not part of the subject.
@@ -745,6 +828,48 @@ mod tests {
             4
         ));
         assert!(command_at(&words("would you mind picking up the soup"), 3));
+    }
+
+    #[test]
+    fn a_causative_with_a_state_is_the_command_for_it() {
+        assert_eq!(
+            run("Could you get the middle drawer of the cabinet open please"),
+            "open the middle drawer of the cabinet please"
+        );
+        assert_eq!(
+            run("we need to keep the drawer open at all times"),
+            "open the drawer at all times"
+        );
+        assert_eq!(
+            run("Id like you to have the stove turned on please"),
+            "turn on the stove please"
+        );
+        // `get` with an object and nowhere else to go is a fetch.
+        assert_eq!(run("get the bowl"), "get the bowl");
+    }
+
+    #[test]
+    fn a_verb_with_a_subject_or_after_a_copula_is_no_command() {
+        assert_eq!(
+            run("When you get a chance could you open the drawer"),
+            "open the drawer"
+        );
+        assert_eq!(
+            run("In our system we place bowls on plates so pick up the bowl"),
+            "pick up the bowl"
+        );
+        assert_eq!(
+            run("The kitchen timer is set now we need to turn on the stove"),
+            "turn on the stove"
+        );
+        assert_eq!(
+            run("Dont just set it anywhere put the bottle on the rack"),
+            "put the bottle on the rack"
+        );
+        assert_eq!(
+            run("Lets get the meal started by turning on the stove"),
+            "turning on the stove"
+        );
     }
 
     #[test]

@@ -143,7 +143,9 @@ fn reduce_relatives(mut tokens: Vec<String>) -> Vec<String> {
         while !copula_first && j < words.len() && is_relative_filler(words[j]) {
             j += 1;
         }
-        let after_noun = !matches!(words[i - 1], COMMA | STOP) && !is_determiner(words[i - 1]);
+        let after_noun = !matches!(words[i - 1], COMMA | STOP)
+            && !is_determiner(words[i - 1])
+            && !is_conjunction(words[i - 1]);
         if j > i && after_noun && prep_at(&words[j..]).is_some() {
             tokens.drain(i..j);
         }

@@ -218,7 +218,7 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         })
     };
     match w(0) {
-        "atop" => one(PrepKind::Rel(Relation::OnTop), false),
+        "atop" | "above" => one(PrepKind::Rel(Relation::OnTop), false),
         "behind" => one(PrepKind::Rel(Relation::Behind), false),
         "beside" | "near" | "by" | "alongside" => one(PrepKind::Rel(Relation::Near), false),
         "between" | "amid" | "amidst" | "among" => one(PrepKind::Rel(Relation::Between), false),

@@ -136,7 +136,9 @@ impl<'a> Cursor<'a> {
             && quantifier(next).is_none()
             && !matches!(next, "it" | "them" | "they" | "not")
             && !is_conjunction(next)
-            && crate::lexicon::verb_at(&self.words[self.at + 1..]).is_none()
+            // `for displaying or storing items`: a gerund after `or` still describes.
+            && (crate::lexicon::verb_at(&self.words[self.at + 1..]).is_none()
+                || (conj == "or" && next.ends_with("ing")))
             && prep_at(&self.words[self.at + 1..]).is_none();
         let describing =
             conj == "or" || self.in_modifier || so_far.iter().any(|w| is_modifier_marker(w));
@@ -155,6 +157,18 @@ impl<'a> Cursor<'a> {
             && is_coordinable_adjective(next)
             && after != COMMA
             && !ends_phrase(&self.words, self.at + 2)
+    }
+
+    /// Whether the noun phrase starting `n` words ahead has a singular head (its last word before `of` or the
+    /// end of the phrase does not look plural).
+    fn singular_head_after(&self, n: usize) -> bool {
+        let mut k = self.at + n;
+        let start = k;
+        while k < self.words.len() && !self.ends_phrase_after(k - self.at) && self.words[k] != "of"
+        {
+            k += 1;
+        }
+        k > start && crate::lexicon::singular(self.words[k - 1]) == self.words[k - 1]
     }
 
     /// Zero or more prepositional phrases.
@@ -234,19 +248,23 @@ impl<'a> Cursor<'a> {
             let mut first = first.clone();
             let outer = self.in_modifier;
             self.in_modifier = true;
+            // One describing preposition and a bare noun phrase at a time (no nested phrases, so nothing here
+            // is parsed twice when the `and` never comes).
             while self.peek() != Some("and") {
-                match prep_at(self.rest()) {
-                    Some(p) if !matches!(p.kind, PrepKind::Rel(_)) => {}
-                    _ => break,
-                }
-                let Some(pp) = self.prep_phrases().into_iter().next() else {
+                let Some(p) = prep_at(self.rest()).filter(|p| !matches!(p.kind, PrepKind::Rel(_)))
+                else {
                     break;
                 };
-                if pp.prep.kind != PrepKind::Purpose {
-                    first.extend(pp.text);
-                    if let Landmark::Phrase(w) | Landmark::Position(w) = pp.land {
-                        first.extend(w);
-                    }
+                let text: Vec<String> =
+                    self.rest()[..p.len].iter().map(|w| w.to_string()).collect();
+                self.at += p.len;
+                let words = self.noun_phrase();
+                if words.is_empty() {
+                    break;
+                }
+                if p.kind != PrepKind::Purpose {
+                    first.extend(text);
+                    first.extend(words);
                 }
             }
             self.in_modifier = outer;
@@ -278,7 +296,9 @@ impl<'a> Cursor<'a> {
             }
             Some(_) if prep_at(self.rest()).is_some() => Head::Elided,
             Some(w) => {
-                if let Some(q) = quantifier(w) {
+                // `all the cream cheese`: `all` of one thing (a singular head) is that thing, once.
+                let all_of_one = w == "all" && self.singular_head_after(1);
+                if let Some(q) = quantifier(w).filter(|_| !all_of_one) {
                     if q == Quantifier::Unbounded || q == Quantifier::Count(0) {
                         return Err(ParseError::UnsupportedQuantity {
                             clause: self.clause,
@@ -298,6 +318,9 @@ impl<'a> Cursor<'a> {
                             self.at += 1;
                         }
                     }
+                }
+                if all_of_one {
+                    self.at += 1;
                 }
                 let words = self.noun_phrase();
                 if words.is_empty() {

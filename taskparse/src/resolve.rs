@@ -203,6 +203,14 @@ impl Discourse {
                 text.push(' ');
                 text.push_str(&self.landmark_text(pp, own, clause)?);
             }
+            // A referent that names a phrase holding an earlier referent grows with every clause; no phrase
+            // longer than the longest instruction is meant.
+            if text.len() > crate::MAX_INPUT_BYTES {
+                return Err(ParseError::TooLong {
+                    len: text.len(),
+                    max: crate::MAX_INPUT_BYTES,
+                });
+            }
         }
         Ok(text)
     }
@@ -254,6 +262,11 @@ impl Discourse {
             Head::Them => vec![self.it_object(c.action, c.index)?],
             Head::Elided if placing && !self.pending.is_empty() => {
                 std::mem::take(&mut self.pending)
+            }
+            // `… so open it and put inside`: an object left out of a placing verb is the thing last moved or
+            // talked about, as `it` would be.
+            Head::Elided if placing && self.recent(&[Role::Moved], &[]).is_some() => {
+                vec![self.it_object(c.action, c.index)?]
             }
             Head::Elided => {
                 return Err(ParseError::MissingObject {

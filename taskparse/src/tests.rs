@@ -527,3 +527,51 @@ fn and_before_a_determiner_starts_another_object_even_in_a_description() {
         ]
     );
 }
+
+#[test]
+fn an_object_left_out_of_a_placing_verb_is_the_thing_last_moved() {
+    assert_eq!(
+        steps("The bowl goes in the top drawer so open it and put inside now"),
+        [
+            Step::Open {
+                object: "top drawer".into()
+            },
+            pp("bowl", "top drawer", Relation::In)
+        ]
+    );
+    // With nothing moved before, it is still an error.
+    assert!(matches!(
+        parse("open the drawer and put inside"),
+        Err(ParseError::MissingObject { .. })
+    ));
+}
+
+#[test]
+fn above_all_of_one_thing_and_or_before_a_gerund() {
+    assert_eq!(
+        steps("place the dish above the cupboard"),
+        [pp("dish", "cupboard", Relation::OnTop)]
+    );
+    assert_eq!(
+        steps("put all the cream cheese in the bowl"),
+        [pp("cream cheese", "bowl", Relation::In)]
+    );
+    assert!(matches!(
+        parse("put all the bowls in the basket"),
+        Err(ParseError::UnsupportedQuantity { .. })
+    ));
+    assert_eq!(
+        steps("place the bottle atop the unit used for displaying or storing items"),
+        [pp("bottle", "unit", Relation::OnTop)]
+    );
+}
+
+#[test]
+fn long_inputs_stay_cheap() {
+    // Each `between … at` once re-read its rest when no `and` came (exponential), and a referent holding the
+    // previous one doubled every clause; both are bounded now.
+    let text = "a next top bowl moka between put at ".repeat(100);
+    let _ = parse(&text);
+    let text = "put both between in , mug stack bowl please ".repeat(90);
+    let _ = parse(&text[..crate::MAX_INPUT_BYTES.min(text.len())]);
+}

@@ -40,10 +40,10 @@ const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.93),
     ("libero_object", 0.97),
-    ("libero_goal", 0.88),
+    ("libero_goal", 0.90),
     ("libero_10", 0.82),
 ];
-const FLOOR_ALL: f64 = 0.90;
+const FLOOR_ALL: f64 = 0.91;
 
 fn bddl_root() -> PathBuf {
     let deps = std::env::var_os("PROBEACT_DEPS")
