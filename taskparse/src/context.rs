@@ -211,6 +211,7 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
     let mut last_np: Option<usize> = None;
     let mut joined = false;
     let mut prep_text: Vec<String> = Vec::new();
+    let mut between_open = false;
     while i < words.len() {
         let w = words[i];
         // `to organize`, `to be moved`: an infinitive, not a place.
@@ -228,8 +229,19 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
                 .filter(|w| !is_possessive_or_determiner(w))
                 .map(|w| w.to_string())
                 .collect();
+            between_open = qualifies && p.kind == PrepKind::Rel(crate::plan::Relation::Between);
             prep = Some((p.kind, qualifies));
             i += p.len;
+            continue;
+        }
+        // `between the plate and the ramekin`: the `and` closes the pair, inside the qualifier.
+        if w == "and" && between_open {
+            between_open = false;
+            if let Some(m) = last_np.and_then(|k| out.get_mut(k)) {
+                m.words.push(w.to_string());
+            }
+            prep = Some((PrepKind::Rel(crate::plan::Relation::Between), true));
+            i += 1;
             continue;
         }
         if w == "and" && last_np.is_some() {
@@ -396,6 +408,10 @@ mod tests {
             ["bowl", "@top drawer"]
         );
         assert_eq!(things("after washing the plate"), ["plate"]);
+        assert_eq!(
+            things("the black bowl between the plate and ramekin needs to be moved"),
+            ["black bowl between plate and ramekin"]
+        );
         assert_eq!(
             things("for perfect ribs we will need the bbq sauce"),
             ["bbq sauce"]

@@ -39,14 +39,83 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     for sentence in tokens.split(|t| t == STOP) {
         let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
         let s = causative_state(s);
-        let s = goal_statement(&s).unwrap_or(s);
+        let s = goal_clauses(s);
         let (preamble, s) = split_preamble(s);
         out.push(Sentence {
             context: mentions(&strs(&preamble)),
-            tokens: drop_adjuncts(with_state(s)),
+            tokens: drop_adjuncts(with_placement(with_state(s))),
         });
     }
     out
+}
+
+/// Words that open a stated goal (`make sure`, `ensure`, `confirm`, `be certain`).
+fn opens_goal(words: &[&str], j: usize) -> bool {
+    // `check if everything is in order` asks a question, it states no goal.
+    let question = |w: Option<&&str>| w.is_some_and(|w| is_subordinator(w) || *w == "whether");
+    match words.get(j..).unwrap_or(&[]) {
+        ["make" | "be", "sure" | "certain", rest @ ..] => !question(rest.first()),
+        ["ensure" | "confirm" | "verify" | "check", rest @ ..] => !question(rest.first()),
+        ["that", ..] => true,
+        _ => false,
+    }
+}
+
+/// [`goal_statement`] on the sentence, and on each clause of it that starts with a goal frame after `and`
+/// (`put the bowl in the drawer and make sure the drawer is closed`, `… and that its closed`): a stated goal
+/// may follow a command as well as stand alone.
+pub(crate) fn goal_clauses(tokens: Vec<String>) -> Vec<String> {
+    let words = strs(&tokens);
+    let mut cuts: Vec<usize> = (1..words.len())
+        .filter(|&j| {
+            matches!(words[j], "and" | "then")
+                && (j + 1..words.len())
+                    .find(|&k| !is_filler(words[k]))
+                    .is_some_and(|k| opens_goal(&words, k))
+        })
+        .collect();
+    if cuts.is_empty() {
+        return goal_statement(&tokens).unwrap_or(tokens);
+    }
+    cuts.push(words.len());
+    let mut out = goal_statement(&tokens[..cuts[0]]).unwrap_or_else(|| tokens[..cuts[0]].to_vec());
+    for pair in cuts.windows(2) {
+        let (from, to) = (pair[0], pair[1]);
+        let part = &tokens[from + 1..to];
+        out.push(tokens[from].clone());
+        match goal_statement(part) {
+            Some(command) => out.extend(command),
+            None => out.extend(part.iter().cloned()),
+        }
+    }
+    out
+}
+
+/// `… on the plate with the pudding to its right` → `… on the plate and put the pudding to the right of it`: a
+/// thing given with `with` and a direction of its own is one more placement.
+pub(crate) fn with_placement(mut tokens: Vec<String>) -> Vec<String> {
+    let words = strs(&tokens);
+    let Some(with) = (1..words.len()).find(|&j| words[j] == "with") else {
+        return tokens;
+    };
+    let end = (with + 1..words.len())
+        .find(|&j| boundary_at(&words, j))
+        .unwrap_or(words.len());
+    let placed_before =
+        (0..with).any(|j| prep_at(&words[j..]).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_))));
+    let direction = (with + 2..end).find(|&k| {
+        prep_at(&words[k..])
+            .is_some_and(|p| matches!(p.kind, PrepKind::Rel(r) if r.is_directional()))
+    });
+    let (Some(k), true) = (direction, placed_before) else {
+        return tokens;
+    };
+    // The thing: words between `with` and the direction, none of them a preposition or a verb.
+    if (with + 1..k).any(|j| prep_at(&words[j..]).is_some() || command_at(&words, j)) {
+        return tokens;
+    }
+    tokens.splice(with..with + 1, ["and", "put"].map(String::from));
+    tokens
 }
 
 /// `get the drawer open`, `keep the drawer open`, `have the stove turned on` → `open the drawer`, `turn on the
@@ -205,7 +274,18 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
             is_copula(p)
                 || matches!(
                     p,
-                    "was" | "were" | "needs" | "need" | "requires" | "require"
+                    // `before putting anything away`, `as part of setting the table`: a gerund in a
+                    // subordinate or prepositional phrase names another action, not this plan's.
+                    "was"
+                        | "were"
+                        | "needs"
+                        | "need"
+                        | "requires"
+                        | "require"
+                        | "before"
+                        | "while"
+                        | "of"
+                        | "about"
                 )
         });
     // `the table setting we need`, `in the wrong place please …`: a verb with no object after `det word` is the
@@ -869,6 +949,45 @@ mod tests {
         assert_eq!(
             run("Lets get the meal started by turning on the stove"),
             "turning on the stove"
+        );
+    }
+
+    #[test]
+    fn a_goal_stated_after_a_command_is_one_more_command() {
+        assert_eq!(
+            run("put the bowl in the drawer and make sure the drawer is closed"),
+            "put the bowl in the drawer and close the drawer"
+        );
+        assert_eq!(
+            run("Ensure the bowl is inside the drawer and that its closed"),
+            "put the bowl inside the drawer and close it"
+        );
+        // A question is no goal.
+        assert!(!run("open the drawer and check if everything is in order").contains("put"));
+    }
+
+    #[test]
+    fn a_thing_given_with_with_and_a_direction_is_one_more_placement() {
+        assert_eq!(
+            run("put the mug on the plate with the pudding to its right"),
+            "put the mug on the plate and put the pudding to the right of it"
+        );
+        // `with` describing a thing stays.
+        assert_eq!(
+            run("put the box with the red lid on the plate"),
+            "put the box with the red lid on the plate"
+        );
+    }
+
+    #[test]
+    fn a_gerund_in_a_subordinate_phrase_is_no_command() {
+        assert_eq!(
+            run("Before setting the table please pick up the sauce"),
+            "pick up the sauce"
+        );
+        assert_eq!(
+            run("As part of setting the table please retrieve the bowl"),
+            "retrieve the bowl"
         );
     }
 

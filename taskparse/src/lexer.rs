@@ -47,7 +47,36 @@ pub(crate) fn tokenize(input: &str) -> Vec<String> {
         }
     }
     flush(&mut word, &mut tokens);
-    reduce_relatives(rewrite_possessives(canonical_phrases(tokens)))
+    reduce_relatives(rewrite_possessives(canonical_phrases(its_is(tokens))))
+}
+
+/// `its closed`, `its turned on`: `its` before a state or a participle is `it is` written without its
+/// apostrophe (the possessive comes before a noun).
+fn its_is(tokens: Vec<String>) -> Vec<String> {
+    let mut out = Vec::with_capacity(tokens.len());
+    for (i, t) in tokens.iter().enumerate() {
+        let next = tokens.get(i + 1).map(String::as_str);
+        let state = next.is_some_and(|n| {
+            matches!(
+                n,
+                "closed"
+                    | "shut"
+                    | "opened"
+                    | "sealed"
+                    | "turned"
+                    | "switched"
+                    | "secured"
+                    | "centered"
+            )
+        });
+        if t == "its" && state {
+            out.push("it".to_string());
+            out.push("is".to_string());
+        } else {
+            out.push(t.clone());
+        }
+    }
+    out
 }
 
 /// A direction word's variants after a determiner (`the rear section`, `the forefront of`), spelled as the

@@ -200,7 +200,11 @@ impl<'a> Cursor<'a> {
                 .map(|w| w.to_string())
                 .collect();
             self.at += prep.len;
-            let describing = !matches!(prep.kind, PrepKind::Rel(_));
+            // `used on burgers and fries`: after a describing participle even a spatial phrase describes.
+            let after_marker = start > 0
+                && is_modifier_marker(self.words[start - 1])
+                && self.words[start - 1] != "of";
+            let describing = !matches!(prep.kind, PrepKind::Rel(_)) || after_marker;
             let outer = self.in_modifier;
             self.in_modifier = outer || describing;
             let land = self.landmark(prep);

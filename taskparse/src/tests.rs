@@ -575,3 +575,15 @@ fn long_inputs_stay_cheap() {
     let text = "put both between in , mug stack bowl please ".repeat(90);
     let _ = parse(&text[..crate::MAX_INPUT_BYTES.min(text.len())]);
 }
+
+#[test]
+fn a_spatial_phrase_after_a_describing_participle_describes() {
+    assert_eq!(
+        steps("pick up the condiment used on burgers and fries and place it in the basket"),
+        [pp(
+            "condiment used on burgers and fries",
+            "basket",
+            Relation::In
+        )]
+    );
+}

@@ -38,12 +38,12 @@ const EXCEPTIONS: &[(&str, &str, &str)] = &[(
 /// prints the gap: a rule that loses variants fails here, one that gains them raises the floor by hand.
 const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
-    ("libero_spatial", 0.93),
-    ("libero_object", 0.97),
+    ("libero_spatial", 0.94),
+    ("libero_object", 0.98),
     ("libero_goal", 0.90),
-    ("libero_10", 0.82),
+    ("libero_10", 0.84),
 ];
-const FLOOR_ALL: f64 = 0.91;
+const FLOOR_ALL: f64 = 0.92;
 
 fn bddl_root() -> PathBuf {
     let deps = std::env::var_os("PROBEACT_DEPS")
