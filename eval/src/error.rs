@@ -148,6 +148,14 @@ pub enum EvalError {
         #[source]
         source: std::io::Error,
     },
+    /// A rerun recording (`--rerun`) could not be written.
+    #[error("rerun recording {path}: {reason}")]
+    Recording {
+        /// The file.
+        path: PathBuf,
+        /// The recording stream's error.
+        reason: String,
+    },
 }
 
 /// What [`EvalError::Shape`] found where it expected something else.

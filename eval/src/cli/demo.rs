@@ -291,6 +291,8 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         trace: Some(args.out.join("traces")),
         videos: None,
         videos_of: super::video::episodes::Keep::Failures,
+        rerun: None,
+        rerun_of: super::video::episodes::Keep::Failures,
         liberoplus_suffixed_instruction: false,
         quiet: false,
     })?;

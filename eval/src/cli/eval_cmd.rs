@@ -8,6 +8,7 @@ use std::str::FromStr;
 
 use super::progress;
 use super::video::episodes::EpisodeVideos;
+use super::video::recording::{self, EpisodeRecordings};
 use clap::Args;
 use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
@@ -167,6 +168,14 @@ pub struct EvalArgs {
     /// Which episodes `--videos` keeps.
     #[arg(long, value_enum, default_value = "failures", requires = "videos")]
     pub videos_of: super::video::episodes::Keep,
+    /// Also write a rerun recording of episodes to `DIR/ep<id>-<arm>.rrd`: every step's end effector, tracks,
+    /// detections, true objects, zones, actions before and after the filter, phase, events and both cameras
+    /// (renders two images a step: slow, as `--videos`). Needs a binary built with the `rerun` feature.
+    #[arg(long)]
+    pub rerun: Option<PathBuf>,
+    /// Which episodes `--rerun` keeps.
+    #[arg(long, value_enum, default_value = "failures", requires = "rerun")]
+    pub rerun_of: super::video::episodes::Keep,
     /// LIBERO-plus variants: give the policy the instruction LIBERO-plus's evaluation gives, the variant's file
     /// name with `_` → ` ` ("… view 0 0 100 0 0 initstate 5"; its issues #64/#65), not the clean one.
     #[arg(long)]
@@ -428,6 +437,9 @@ pub fn errors_by_cause(records: &[EpisodeRecord]) -> String {
 /// errored.
 pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     check_counts(args)?;
+    if args.rerun.is_some() && !cfg!(feature = "rerun") {
+        return Err(recording::unavailable("--rerun"));
+    }
     let manifest = Manifest::read_json(&args.manifest)?;
     // LIBERO-plus's own variants, resolved against the installed data before anything runs.
     let liberoplus = LiberoPlusRuns::resolve(
@@ -522,6 +534,18 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     if let Some(dir) = &args.videos {
         output::check_writable_dir(dir)?;
     }
+    let recordings = args.rerun.as_ref().map(|dir| EpisodeRecordings {
+        dir: dir.clone(),
+        keep: args.rerun_of,
+        preset: if args.fast_render {
+            Preset::Fast
+        } else {
+            Preset::Robosuite
+        },
+    });
+    if let Some(dir) = &args.rerun {
+        output::check_writable_dir(dir)?;
+    }
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         output::check_writable_dir(dir)?;
     }
@@ -579,6 +603,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
                 args.trace.as_deref(),
                 &liberoplus,
                 videos.as_ref(),
+                recordings.as_ref(),
             );
             rec.renderer = Some(renderer.clone());
             rec
@@ -684,6 +709,7 @@ impl Worker {
         trace: Option<&Path>,
         liberoplus: &LiberoPlusRuns,
         videos: Option<&EpisodeVideos>,
+        recordings: Option<&EpisodeRecordings>,
     ) -> EpisodeRecord {
         let spec = EpisodeSpec {
             id: ep.id,
@@ -728,6 +754,11 @@ impl Worker {
                         .map_err(|e| eprintln!("episode {} {arm:?}: no video: {e}", ep.id))
                         .ok()
                 });
+                let mut recording = recordings.and_then(|r| {
+                    r.start(&env, ep.id, arm)
+                        .map_err(|e| eprintln!("episode {} {arm:?}: no recording: {e}", ep.id))
+                        .ok()
+                });
                 let mut rec = run_arm_observed(
                     &mut env,
                     self.policy.as_mut(),
@@ -742,11 +773,19 @@ impl Worker {
                         if let Some(f) = film.as_mut() {
                             f.observe(env, v);
                         }
+                        if let Some(r) = recording.as_mut() {
+                            r.observe(env, v);
+                        }
                     },
                 );
                 if let (Some(v), Some(f)) = (videos, film) {
                     if let Err(e) = v.finish(f, &mut env, &rec) {
                         eprintln!("episode {} {arm:?}: video not written: {e}", ep.id);
+                    }
+                }
+                if let (Some(r), Some(run)) = (recordings, recording) {
+                    if let Err(e) = r.finish(run, &mut env, &rec) {
+                        eprintln!("episode {} {arm:?}: recording not written: {e}", ep.id);
                     }
                 }
                 let io_at = std::time::Instant::now();

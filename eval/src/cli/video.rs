@@ -24,7 +24,10 @@
 //! probeact video --manifest demo-out/manifest.json --episode 1 --arm baseline --out ep1-base.gif
 //! ```
 //!
-//! MP4 against GIF here: BENCHMARKS.md (`video` section).
+//! `--rerun FILE` also (or, without `--out`, only) writes a rerun recording of the episode ([`recording`],
+//! behind the `rerun` feature): every step's world state, actions, text and both cameras.
+//!
+//! MP4 against GIF, and the recording against both: BENCHMARKS.md (`video` section).
 //!
 //! ## Measured for the GIF (2026-12-13, this 2-core Intel Xeon Processor, release build, load average 8–10)
 //!
@@ -52,10 +55,12 @@ mod film;
 pub mod movie;
 pub mod overlay;
 pub mod quantize;
+pub mod recording;
 mod setup;
 pub mod sink;
+pub mod step;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 use clap::Args;
@@ -125,8 +130,13 @@ pub struct VideoArgs {
     #[arg(long, default_value = "probeact")]
     pub arm: String,
     /// Output video: `.mp4` (H.264) or `.gif`.
+    #[arg(long, required_unless_present = "rerun")]
+    pub out: Option<PathBuf>,
+    /// Also, or instead of the video, a rerun recording of every step (`.rrd`; open it with `rerun FILE`
+    /// from `pip install rerun-sdk`). Needs a binary built with the `rerun` feature. With `--arm both`,
+    /// both arms in one file, under `baseline/` and `probeact/`.
     #[arg(long)]
-    pub out: PathBuf,
+    pub rerun: Option<PathBuf>,
     /// Image size, pixels (square; 1..=480, 16..=480 for MP4).
     #[arg(long, default_value_t = 256)]
     pub size: u32,
@@ -168,6 +178,10 @@ pub struct VideoSummary {
     pub draw: Duration,
     /// Time spent encoding them (GIF: quantising too; side by side: composing the pairs too).
     pub encode: Duration,
+    /// Time spent rendering the rerun recording's cameras; zero without `--rerun`.
+    pub recording_render: Duration,
+    /// Time spent logging the recording (serialising, handing to its writer, closing the file).
+    pub recording_log: Duration,
     /// The part of render + draw + encode spent inside the episodes (all of it but a side-by-side's encoding).
     pub in_episode: Duration,
     /// Wall time of the whole command.
@@ -180,13 +194,26 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
     if args.every == 0 {
         return Err(cfg("--every", "must be at least 1"));
     }
-    let format = Format::of_path(&args.out, "--out")?;
+    let format = match &args.out {
+        Some(out) => Some(Format::of_path(out, "--out")?),
+        None if args.rerun.is_none() => {
+            return Err(cfg(
+                "--out",
+                "a video (--out), a recording (--rerun), or both",
+            ))
+        }
+        None => None,
+    };
+    if args.rerun.is_some() && !cfg!(feature = "rerun") {
+        return Err(recording::unavailable("--rerun"));
+    }
     let size = args.size as usize;
-    let smallest = if format == Format::Mp4 { 16 } else { 1 };
+    let smallest = if format == Some(Format::Mp4) { 16 } else { 1 };
     if !(smallest..=480).contains(&size) {
+        let of = args.out.as_ref().map(|o| format!(" for {}", o.display()));
         return Err(cfg(
             "--size",
-            format!("{size} not in {smallest}..=480 for {}", args.out.display()),
+            format!("{size} not in {smallest}..=480{}", of.unwrap_or_default()),
         ));
     }
     let filmed = if args.arm == "both" {
@@ -252,11 +279,13 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         Orientation::Upright
     };
     let strip = overlay::strip_height(overlay::font_scale(size));
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
-            path: dir.to_path_buf(),
-            source,
-        })?;
+    for file in args.out.iter().chain(&args.rerun) {
+        if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| EvalError::Io {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
     }
     let max_steps = args.max_steps.or(expert.then_some(450));
     let run = RunConfig {
@@ -275,19 +304,22 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         // The ρ_clear flush target as in `eval` (RunConfig's default).
         ..RunConfig::default()
     };
-    let file_sink = |width: usize| {
-        Sink::create(
-            format,
-            &args.out,
-            width,
-            size + strip,
-            STEP_CS,
-            args.quant_speed,
-        )
+    let file_sink = |width: usize| match (format, &args.out) {
+        (Some(format), Some(out)) => {
+            Sink::create(format, out, width, size + strip, STEP_CS, args.quant_speed).map(Some)
+        }
+        _ => Ok(None),
+    };
+    #[cfg(feature = "rerun")]
+    let stream = match &args.rerun {
+        Some(path) => Some(recording::open(path, &format!("video {}", args.arm))?),
+        None => None,
     };
     let (mut records, mut kept) = (Vec::new(), Vec::new());
     let (mut render, mut draw, mut encode) = (Duration::ZERO, Duration::ZERO, Duration::ZERO);
     let mut in_episode = Duration::ZERO;
+    #[cfg_attr(not(feature = "rerun"), allow(unused_mut))]
+    let (mut rec_render, mut rec_log) = (Duration::ZERO, Duration::ZERO);
     for &arm in &filmed {
         // A fresh scene per arm, as `eval` builds one per episode and arm.
         let mut env = Env::with_perturbation(
@@ -309,12 +341,41 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
                 ..CameraConfig::default()
             })?;
         }
-        let sink = if filmed.len() > 1 {
-            Sink::Memory(Vec::new())
-        } else {
-            file_sink(size)?
+        let sink = match format {
+            Some(_) if filmed.len() > 1 => Some(Sink::Memory(Vec::new())),
+            _ => file_sink(size)?,
         };
-        let mut film = Film::new(&env, size, orientation, preset, args.every, sink)?;
+        let mut film = match sink {
+            Some(sink) => Some(Film::new(
+                &env,
+                size,
+                orientation,
+                preset,
+                args.every,
+                sink,
+            )?),
+            None => None,
+        };
+        #[cfg(feature = "rerun")]
+        let mut rec = match (&stream, &args.rerun) {
+            (Some(stream), Some(path)) => {
+                let root = if filmed.len() > 1 {
+                    format!("{}/", arm.name())
+                } else {
+                    String::new()
+                };
+                Some(recording::Recording::new(
+                    stream.clone(),
+                    &root,
+                    path,
+                    &env,
+                    size,
+                    preset,
+                    args.every,
+                )?)
+            }
+            _ => None,
+        };
         let bar = super::progress(
             max_steps.unwrap_or_else(|| target.suite.max_steps()),
             "steps",
@@ -328,23 +389,46 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
             arm,
             &run,
             &mut |env, v| {
-                film.observe(env, v);
+                if let Some(f) = film.as_mut() {
+                    f.observe(env, v);
+                }
+                #[cfg(feature = "rerun")]
+                if let Some(r) = rec.as_mut() {
+                    r.observe(env, v);
+                }
                 bar.inc(1);
             },
         );
         bar.finish_and_clear();
-        film.end(&mut env, &record)?;
-        (render, draw, encode) = (render + film.render, draw + film.draw, encode + film.encode);
-        in_episode += film.render + film.draw + film.encode;
-        kept.push(film.into_sink());
+        if let Some(mut film) = film {
+            film.end(&mut env, &record)?;
+            (render, draw, encode) = (render + film.render, draw + film.draw, encode + film.encode);
+            in_episode += film.render + film.draw + film.encode;
+            kept.push(film.into_sink());
+        }
+        #[cfg(feature = "rerun")]
+        if let Some(mut r) = rec {
+            in_episode += r.render + r.log;
+            r.end(&mut env, &record)?;
+            (rec_render, rec_log) = (rec_render + r.render, rec_log + r.log);
+        }
         records.push(record);
+    }
+    #[cfg(feature = "rerun")]
+    if let (Some(stream), Some(path)) = (stream, &args.rerun) {
+        let t = Instant::now();
+        recording::close(stream, path)?;
+        rec_log += t.elapsed();
     }
     let (frames, width) = match kept.as_mut_slice() {
         [Sink::Memory(left), Sink::Memory(right)] => {
             let t = Instant::now();
-            let mut out = file_sink(2 * size + sink::GAP)?;
-            sink::side_by_side(left, right, ["BASELINE", "PROBEACT"], &mut out)?;
-            let n = out.finish()?;
+            let mut n = 0;
+            // Memory sinks are made only for a video file, so there is one.
+            if let Some(mut out) = file_sink(2 * size + sink::GAP)? {
+                sink::side_by_side(left, right, ["BASELINE", "PROBEACT"], &mut out)?;
+                n = out.finish()?;
+            }
             encode += t.elapsed();
             (n, 2 * size + sink::GAP)
         }
@@ -362,23 +446,37 @@ pub fn run(args: &VideoArgs) -> Result<VideoSummary, EvalError> {
         render,
         draw,
         encode,
+        recording_render: rec_render,
+        recording_log: rec_log,
         in_episode,
         wall: t0.elapsed(),
     };
-    print!("{}", report(&summary, &args.out));
+    print!("{}", report(&summary, args));
     Ok(summary)
 }
 
 /// The lines printed at the end.
 #[must_use]
-pub fn report(s: &VideoSummary, out: &Path) -> String {
-    let mut t = format!(
-        "{} frames ({}×{}) -> {}\n",
-        s.frames,
-        s.size.0,
-        s.size.1,
-        out.display()
-    );
+pub fn report(s: &VideoSummary, args: &VideoArgs) -> String {
+    let mut t = String::new();
+    if let Some(out) = &args.out {
+        t += &format!(
+            "{} frames ({}×{}) -> {}\n",
+            s.frames,
+            s.size.0,
+            s.size.1,
+            out.display()
+        );
+    }
+    if let Some(rrd) = &args.rerun {
+        t += &format!(
+            "rerun recording -> {} ({:.1} s rendering its cameras, {:.1} s logging; open: rerun {})\n",
+            rrd.display(),
+            s.recording_render.as_secs_f64(),
+            s.recording_log.as_secs_f64(),
+            rrd.display()
+        );
+    }
     for r in &s.records {
         t += &format!(
             "{} {} init {} seed {} ({}), {} arm: {} in {} steps, {} events, {} zones{}\n",

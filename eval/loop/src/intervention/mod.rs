@@ -83,6 +83,10 @@ pub enum CommandKind {
 pub struct StepRecord {
     /// Detections of this step's perception (empty when none), metres.
     pub detections: Vec<[f64; 3]>,
+    /// The probe's confidence of each detection, in the same order; empty when the detections are the
+    /// caller's own (the oracle). Not serialised: traces and the Python package's records keep their format.
+    #[serde(skip)]
+    pub confidences: Vec<f64>,
     /// Live tracks after this step.
     pub tracks: Vec<TrackRecord>,
     /// The state machine's phase after this step.
@@ -282,16 +286,16 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
     /// One control step: the action to execute and its record.
     pub fn step(&mut self, input: &StepInput<'_>) -> (Action, StepRecord) {
         let mut error = None;
-        let detections: Vec<Point3<f64>> = match input.perception {
+        let (detections, confidences): (Vec<Point3<f64>>, Vec<f64>) = match input.perception {
             Perception::Hidden(h) => match self.probe.predict(h) {
-                Ok(d) => d.iter().map(|d| d.position).collect(),
+                Ok(d) => d.iter().map(|d| (d.position, d.confidence)).unzip(),
                 Err(e) => {
                     error = Some(StepFault::new(FaultStage::Probe, e));
-                    Vec::new()
+                    (Vec::new(), Vec::new())
                 }
             },
-            Perception::Detections(d) => d.to_vec(),
-            Perception::None => Vec::new(),
+            Perception::Detections(d) => (d.to_vec(), Vec::new()),
+            Perception::None => (Vec::new(), Vec::new()),
         };
         let new_frame = !matches!(input.perception, Perception::None);
         self.objects.clear();
@@ -359,6 +363,7 @@ impl<P: Probe, T: Tracker, D: Detector, F: SafetyFilter> Intervention<P, T, D, F
         executed[..3].copy_from_slice(translation.as_slice());
         let record = StepRecord {
             detections: detections.iter().map(|p| [p.x, p.y, p.z]).collect(),
+            confidences,
             tracks: self
                 .tracker
                 .tracks()

@@ -160,6 +160,46 @@ fn a_probe_error_is_recorded_as_a_frame_without_detections() {
 }
 
 #[test]
+fn the_probes_confidences_are_recorded_with_its_detections_and_stay_out_of_the_json() {
+    let probe = FixedProbe {
+        detections: vec![
+            probeact_probe::Detection {
+                position: Point3::new(0.1, 0.0, 0.9),
+                confidence: 0.93,
+            },
+            probeact_probe::Detection {
+                position: Point3::new(-0.1, 0.0, 0.9),
+                confidence: 0.61,
+            },
+        ],
+    };
+    let mut c = Intervention::new(
+        probe,
+        HungarianTracker::default(),
+        KinematicFsm::default(),
+        Escalation::new(CbfConfig::default()).unwrap(),
+        ClosedForm::new(10.0).unwrap(),
+        Gate::UntilClose,
+        1,
+    );
+    let h = HiddenState::new(1, 4, vec![0.0; 4], probeact_probe::TokenLayout::default()).unwrap();
+    let a: Action = [0.0; 7];
+    let (_, rec) = c.step(&StepInput {
+        perception: Perception::Hidden(&h),
+        ..input(Point3::new(0.0, 0.0, 1.1), &a, &[])
+    });
+    assert_eq!(rec.detections, vec![[0.1, 0.0, 0.9], [-0.1, 0.0, 0.9]]);
+    assert_eq!(rec.confidences, vec![0.93, 0.61]);
+    // Traces and the Python package's records keep their format: the field is not serialised.
+    let json = serde_json::to_value(&rec).unwrap();
+    assert!(json.get("confidences").is_none(), "{json}");
+    // The caller's own detections (the oracle) carry no confidence.
+    let objects = [Point3::new(0.1, 0.0, 0.9)];
+    let (_, rec) = c.step(&input(Point3::new(0.0, 0.0, 1.1), &a, &objects));
+    assert_eq!((rec.detections.len(), rec.confidences.len()), (1, 0));
+}
+
+#[test]
 fn only_new_frames_feed_the_tracker() {
     let mut c = chain(ClosedForm::new(10.0).unwrap());
     let a: Action = [0.0; 7];

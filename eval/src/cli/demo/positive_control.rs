@@ -105,6 +105,8 @@ pub fn run(out: &Path, n: usize, jobs: usize) -> Result<String, EvalError> {
         trace: None,
         videos: None,
         videos_of: super::super::video::episodes::Keep::Failures,
+        rerun: None,
+        rerun_of: super::super::video::episodes::Keep::Failures,
         liberoplus_suffixed_instruction: false,
         quiet: true,
     })?;

@@ -8,6 +8,7 @@ use probeact_sim_libero::{CameraConfig, Env, Orientation, Preset, RgbImage};
 use super::camera::Pinhole;
 use super::overlay::{self, Marks};
 use super::sink::Sink;
+use super::step::{shoot, Shown};
 use super::{CAMERA, HOLD_CS, STEP_CS};
 use crate::benchmark::{EpisodeRecord, StepView};
 use crate::error::EvalError;
@@ -118,8 +119,8 @@ impl Film {
         self.sink
     }
 
-    /// Renders, draws and encodes one frame of the current scene. (`Env::render` draws both policy cameras,
-    /// the hand camera unused here: sim-libero has no public one-camera render.)
+    /// Renders, draws and encodes one frame of the current scene. ([`shoot`] draws both policy cameras, the
+    /// hand camera unused here: sim-libero has no public one-camera render.)
     fn frame(
         &mut self,
         env: &mut Env,
@@ -129,10 +130,7 @@ impl Film {
         delay: u16,
     ) -> Result<(), EvalError> {
         let t = Instant::now();
-        let shot = env.render(&mut self.cameras)?.agentview;
-        let shot = env
-            .perturbation()
-            .agentview_image(shot, self.sink.frames() as u64)?;
+        let shot = shoot(env, &mut self.cameras, self.sink.frames() as u64)?.agentview;
         self.render += t.elapsed();
         let t = Instant::now();
         let cam = Pinhole::of_camera(env.data(), CAMERA, self.size, self.size, self.orientation)?;
@@ -147,27 +145,21 @@ impl Film {
 
     /// The observer of `run_arm_observed`: every step updates the strip's state, every k-th is filmed.
     pub fn observe(&mut self, env: &mut Env, v: &StepView<'_>) {
-        let Some(record) = v.record else {
+        let Some(shown) = Shown::of(v) else {
             return;
         };
-        if let Some(e) = &record.event {
+        if let Some(e) = &shown.record.event {
             self.last_event = Some((v.step, overlay::variant_name(e)));
         }
-        let truth: Vec<[f64; 3]> = v.truth.iter().map(|p| [p.x, p.y, p.z]).collect();
-        let ee: [f64; 3] = v.ee.into();
         self.last = Some(LastStep {
-            record: record.clone(),
-            truth: truth.clone(),
-            ee,
+            record: shown.record.clone(),
+            truth: shown.truth.clone(),
+            ee: shown.ee,
         });
         if self.error.is_some() || !v.step.is_multiple_of(self.every) {
             return;
         }
-        let marks = Marks {
-            record,
-            truth: &truth,
-            ee: Some(ee),
-        };
+        let marks = shown.marks();
         let delay = STEP_CS.saturating_mul(u16::try_from(self.every).unwrap_or(u16::MAX));
         if let Err(e) = self.frame(env, v.step, &marks, None, delay) {
             self.error = Some(e);

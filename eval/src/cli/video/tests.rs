@@ -161,7 +161,7 @@ fn bad_options_are_errors_before_anything_runs() {
     let e = run(&args(&["--arm", "neither"]).unwrap()).unwrap_err();
     assert!(e.to_string().contains("--arm"), "{e}");
     let out = |name: &str, extra: &[&str]| VideoArgs {
-        out: name.into(),
+        out: Some(name.into()),
         ..args(extra).unwrap()
     };
     let e = run(&out("x.avi", &[])).unwrap_err();
@@ -184,4 +184,27 @@ fn bad_options_are_errors_before_anything_runs() {
     let e =
         run(&args(&["--policy", "expert", "--expert-grasp-offset", "0.1,0"]).unwrap()).unwrap_err();
     assert!(e.to_string().contains("--expert-grasp-offset"), "{e}");
+    // Neither a video nor a recording: nothing to write.
+    let e = run(&VideoArgs {
+        out: None,
+        ..args(&[]).unwrap()
+    })
+    .unwrap_err();
+    assert!(e.to_string().contains("--rerun"), "{e}");
+    assert!(Wrap::try_parse_from(["video"]).is_err());
+    let only = Wrap::try_parse_from(["video", "--rerun", "ep.rrd"])
+        .unwrap()
+        .video;
+    assert_eq!((only.out, only.rerun), (None, Some("ep.rrd".into())));
+}
+
+/// A binary without the `rerun` feature refuses `--rerun` before anything runs, saying how to build it.
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn without_the_feature_rerun_is_refused_with_the_build_command() {
+    let dir = std::env::temp_dir().join(format!("probeact-no-rerun-{}", std::process::id()));
+    let path = dir.join("ep.rrd");
+    let e = run(&args(&["--rerun", path.to_str().unwrap()]).unwrap()).unwrap_err();
+    assert!(e.to_string().contains("--features rerun"), "{e}");
+    assert!(!dir.exists(), "nothing was written");
 }

@@ -35,6 +35,7 @@ fn down(size: usize) -> Pinhole {
 fn record() -> StepRecord {
     StepRecord {
         detections: vec![],
+        confidences: vec![],
         tracks: vec![],
         phase: Phase::PreGrasp,
         target: None,
