@@ -75,7 +75,15 @@ pub fn stop_now(signal: i32) -> ! {
     // ("Could not run 'aten::zeros' with arguments from the 'CPU' backend") followed this message. Their
     // episodes are abandoned anyway (they rerun on resume), so from here on a panic has nothing to say.
     std::panic::set_hook(Box::new(|_| {}));
-    std::process::exit(i32::from(exit_code(signal)))
+    // `_exit`, not `exit`: the C and C++ exit handlers (libtorch's registries, Mesa's and MuJoCo's
+    // globals) would be torn down under those same workers, and in about one signal in six a worker's
+    // next render or tensor op then died of SIGSEGV, so the run ended by a signal instead of 130 / 143
+    // (regression test `regression_a_signal_during_episodes_never_ends_in_a_crash`). Every record is
+    // already synced (`ResultsFile::append`), so the handlers had nothing left to save.
+    use std::io::Write;
+    let _ = std::io::stdout().flush();
+    let _ = std::io::stderr().flush();
+    signal_hook::low_level::exit(i32::from(exit_code(signal)))
 }
 
 /// `SIGINT`, `SIGTERM`, or `signal N`.

@@ -272,6 +272,56 @@ fn a_signalled_eval_exits_130_or_143_and_resumes_to_the_uninterrupted_records() 
     }
 }
 
+/// Regression (stop 26's CI run): a signal that came while workers were inside episodes sometimes ended
+/// the run by SIGSEGV after the resume message, not with 130 / 143: `exit` ran the C++ and Mesa exit
+/// handlers under those workers. Four workers, signalled at different points, ten times (the old binary
+/// died in 3 of 16 such rounds here).
+#[test]
+fn regression_a_signal_during_episodes_never_ends_in_a_crash() {
+    let d = dir("crash");
+    let m = manifest(&d);
+    for round in 0..10_usize {
+        let out = d.join(format!("r{round}.jsonl"));
+        let child = eval(
+            &m,
+            &out,
+            &["--max-steps", "120", "--limit", "4", "--jobs", "4"],
+        )
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+        let wait_for = 1 + round % 4;
+        let t0 = Instant::now();
+        while std::fs::read_to_string(&out).map_or(0, |s| s.lines().count()) < wait_for
+            && t0.elapsed() < Duration::from_secs(120)
+        {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let (sig, code) = if round % 2 == 0 {
+            ("INT", 130)
+        } else {
+            ("TERM", 143)
+        };
+        let st = Command::new("kill")
+            .arg(format!("-{sig}"))
+            .arg(child.id().to_string())
+            .status()
+            .unwrap();
+        assert!(st.success());
+        let o = child.wait_with_output().unwrap();
+        if o.status.success() {
+            continue; // the signal came after the last record
+        }
+        assert_eq!(
+            o.status.code(),
+            Some(code),
+            "round {round}, SIG{sig}: {:?} {}",
+            o.status,
+            stderr(&o)
+        );
+    }
+}
+
 /// Regression (issue 16): track ids carried over from the previous episode a worker ran (a resumed
 /// ProbeAct episode recorded `target_id` 0 where the uninterrupted run recorded 2). One episode after two
 /// different predecessors, and alone, on one worker: identical records.
