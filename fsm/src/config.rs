@@ -112,6 +112,15 @@ pub struct FsmConfig {
     /// 2 × `close_delta` from their narrowest since the failure: a reopen and a new closure are a new attempt,
     /// even at the same spot. Default **false** (the backing-away rule only).
     pub rearm_on_reopen: bool,
+    /// With this set, the hand's lift (the τ_lift test of the soft empty grasp and of confirmation) counts
+    /// from where it was when the fingers stopped closing, not from its lowest point since they began: while
+    /// the width still falls by more than `q_stable_tol / 4` (0.5 mm, the wobble of a blocked gripper) per
+    /// frame, the reference follows the hand. A hand that rises while its fingers are still closing is not yet
+    /// lifting anything, and in the chain issue's positive control (run c, oracle perception) such a rise of
+    /// 2.5–3 cm made 8 of the ProbeAct arm's 9 false soft reports: the rescue grasps the push-back then cost
+    /// (regression test `regression_rise_while_closing`). Default **false** (the lowest point since closing
+    /// began) until the tuning split says otherwise.
+    pub lift_from_closed: bool,
 }
 
 impl Default for FsmConfig {
@@ -135,6 +144,7 @@ impl Default for FsmConfig {
             placed_exclusion_radius: 0.05,
             close_enter_radius: 0.0,
             rearm_on_reopen: false,
+            lift_from_closed: false,
         }
     }
 }

@@ -44,7 +44,12 @@ impl KinematicFsm {
                 }
             }
             Some(cl) => {
-                cl.z_e_ref = cl.z_e_ref.min(obs.ee.z);
+                let closing = q < cl.q_min - c.q_stable_tol / 4.0;
+                cl.z_e_ref = if c.lift_from_closed && closing {
+                    obs.ee.z
+                } else {
+                    cl.z_e_ref.min(obs.ee.z)
+                };
                 cl.q_min = cl.q_min.min(q);
                 if q >= cl.q_min + c.close_delta {
                     // Reopened without lifting: a new attempt, with a fresh baseline.

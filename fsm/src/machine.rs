@@ -32,7 +32,8 @@ pub(crate) struct Closure {
     pub frame: u64,
     /// End-effector position on the first closing frame: the grasp point.
     pub grasp_point: Point3<f64>,
-    /// Lowest end-effector height since: lifts are measured from the bottom of the descent.
+    /// Lowest end-effector height since: lifts are measured from the bottom of the descent (with
+    /// [`FsmConfig::lift_from_closed`](crate::FsmConfig::lift_from_closed), since the fingers stopped closing).
     pub z_e_ref: f64,
     /// Mean target height before the fingers closed.
     pub z_obj_ref: f64,

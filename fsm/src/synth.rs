@@ -374,6 +374,29 @@ pub fn soft_empty(lift_steps: usize) -> Script {
     s
 }
 
+/// The hand rises `rise` metres while the fingers close to `width`, then lifts 15 cm. `holds`: it closed on
+/// the bowl, which comes along once the fingers have stopped (a real grasp, lifted at 6 mm per frame as the
+/// expert lifts a rim grasp in LIBERO); otherwise it closed at
+/// [`PHANTOM`] beside the bowl, which stays (a soft empty grasp when `width` > ε_limit). The scene of
+/// [`FsmConfig::lift_from_closed`](crate::FsmConfig::lift_from_closed).
+pub fn rise_while_closing(rise: f64, width: f64, holds: bool) -> Script {
+    let mut s = scene(Some(PLATE_AT));
+    let at = if holds { p(0.0, 0.0, 0.93) } else { PHANTOM };
+    s.move_to(at + Vector3::new(0.0, 0.0, 0.12), 20)
+        .move_to(at, 8);
+    // The fingers start on the bottom frame; the hand rises from the next one while they close.
+    s.fingers(width)
+        .wait(1)
+        .move_to(at + Vector3::new(0.0, 0.0, rise), 7)
+        .gripper_to(width);
+    if holds {
+        s.attach(BOWL).wait(2);
+    }
+    s.move_to(at + Vector3::new(0.0, 0.0, rise + 0.15), 25)
+        .wait(5);
+    s
+}
+
 /// Where the bowl slips in [`mid_transport_drop`].
 pub const SLIP_AT: Point3<f64> = Point3::new(0.12, 0.06, 1.08);
 

@@ -79,6 +79,21 @@ proptest! {
         prop_assert_eq!(kinds(&ev), vec!["GraspConfirmed", "Placed"]);
     }
 
+    /// With `lift_from_closed`, a hand that rises up to 4 cm while its fingers close is judged by what
+    /// follows: a grasp whose bowl comes along is confirmed and nothing else, one beside the bowl that stops
+    /// on something 2 cm wide is a soft empty grasp, and the clean pick-and-place keeps its events.
+    #[test]
+    fn lift_from_closed_judges_what_follows_the_closure(seed in any::<u64>(), rise in 0.0..0.04f64) {
+        let config = FsmConfig { lift_from_closed: true, ..FsmConfig::default() };
+        let run_on = |frames: &[Frame]| run_with(&mut KinematicFsm::new(config).unwrap(), frames);
+        let held = run_on(&rise_while_closing(rise, RIM_WIDTH, true).noisy(DESIGN_NOISE, seed));
+        prop_assert_eq!(kinds(&held), vec!["GraspConfirmed"]);
+        let empty = run_on(&rise_while_closing(rise, 0.02, false).noisy(DESIGN_NOISE, seed));
+        prop_assert_eq!(kinds(&empty).first().copied(), Some("SoftEmptyGrasp"));
+        let clean = run_on(&pick_and_place(Some(PLATE_AT)).noisy(DESIGN_NOISE, seed));
+        prop_assert_eq!(kinds(&clean), vec!["GraspConfirmed", "Placed"]);
+    }
+
     /// Reordering the objects in the observation changes nothing.
     #[test]
     fn object_order_is_irrelevant(seed in any::<u64>(), rotate in 1usize..3) {
