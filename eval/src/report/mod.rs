@@ -155,6 +155,7 @@ pub fn report_with(
         success::table1(&paired, &counts),
         success::arm_table(&paired),
         success::level_table(&levels),
+        success::arm_level_table(&paired),
         chain::table3(arm(Arm::Baseline)),
         success::table4(&paired),
         chain::detection_table(&arms),

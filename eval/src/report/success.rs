@@ -208,36 +208,72 @@ pub fn table1(paired: &Paired<'_>, counts: &[CategoryCounts]) -> Table {
 /// own, and which renderers drew the episodes.
 #[must_use]
 pub fn arm_table(paired: &Paired<'_>) -> Table {
-    use super::pairing::{row, substitute};
+    use super::pairing::row;
+    arm_table_by(
+        paired,
+        (
+            "arms",
+            "Success per arm on its own (every finished episode)",
+            "category",
+        ),
+        |r| Some(row(r).to_string()),
+    )
+}
+
+/// [`arm_table`] per perturbation level (`level 1`, …; from the manifest) instead of per category, over
+/// LIBERO-plus's own episodes only (a substitute's level is our draw's, not LIBERO-plus's), with the same
+/// two totals. For a baseline-only run the paired level table has no rows; this one does.
+#[must_use]
+pub fn arm_level_table(paired: &Paired<'_>) -> Table {
+    use super::pairing::substitute;
+    let mut t = arm_table_by(
+        paired,
+        (
+            "arm_levels",
+            "Success per arm on its own, per perturbation level",
+            "level",
+        ),
+        |r| (!substitute(r)).then(|| format!("level {}", r.level)),
+    );
+    t.note("Levels as the manifest records them (1 = mildest); substitutes (`exact: false`) only in their total.");
+    t
+}
+
+/// The rows of an arm table: one per `key` (records whose key is `None` only in the totals), then the total,
+/// or LIBERO-plus's own and the substitutes' totals apart.
+fn arm_table_by(
+    paired: &Paired<'_>,
+    (id, title, first): (&'static str, &'static str, &str),
+    key: impl Fn(&EpisodeRecord) -> Option<String>,
+) -> Table {
+    use super::pairing::substitute;
     let arms: Vec<Arm> = paired.finished.keys().copied().collect();
-    let mut cols = vec!["category".to_string()];
+    let mut cols = vec![first.to_string()];
     for a in &arms {
         cols.push(format!("{} n", a.name()));
         cols.push(format!("{} % [95% CI]", a.name()));
     }
     cols.push("renderers".into());
     let cols: Vec<&str> = cols.iter().map(String::as_str).collect();
-    let mut t = Table::new(
-        "arms",
-        "Success per arm on its own (every finished episode)",
-        &cols,
-    );
+    let mut t = Table::new(id, title, &cols);
     let all: Vec<&EpisodeRecord> = paired.finished.values().flatten().copied().collect();
-    let mut rows: BTreeMap<&str, Vec<&EpisodeRecord>> = BTreeMap::new();
+    let mut rows: BTreeMap<String, Vec<&EpisodeRecord>> = BTreeMap::new();
     for r in &all {
-        rows.entry(row(r)).or_default().push(r);
+        if let Some(k) = key(r) {
+            rows.entry(k).or_default().push(r);
+        }
     }
     let (subs, own): (Vec<&EpisodeRecord>, Vec<&EpisodeRecord>) =
         all.iter().partition(|r| substitute(r));
-    let mut groups: Vec<(&str, Vec<&EpisodeRecord>)> = rows.into_iter().collect();
+    let mut groups: Vec<(String, Vec<&EpisodeRecord>)> = rows.into_iter().collect();
     if subs.is_empty() {
-        groups.push((TOTAL, own));
+        groups.push((TOTAL.into(), own));
     } else {
-        groups.push((TOTAL_OWN, own));
-        groups.push((TOTAL_SUBSTITUTES, subs));
+        groups.push((TOTAL_OWN.into(), own));
+        groups.push((TOTAL_SUBSTITUTES.into(), subs));
     }
     for (name, recs) in groups {
-        let mut cells = vec![name.to_string()];
+        let mut cells = vec![name];
         for a in &arms {
             let of: Vec<_> = recs.iter().filter(|r| r.arm == *a).collect();
             let k = of.iter().filter(|r| r.success).count();

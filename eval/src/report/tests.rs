@@ -475,6 +475,40 @@ fn liberoplus(mut r: EpisodeRecord, exact: bool, renderer: &str) -> EpisodeRecor
     r
 }
 
+/// By hand: exact ids 0-1 at level 1 (one success), id 2 at level 3 (a success); substitutes ids 3-4 at
+/// level 2. A baseline-only run gets level rows of LIBERO-plus's own episodes only, and both totals.
+#[test]
+fn the_arm_level_table_has_levels_of_own_episodes_and_both_totals() {
+    let recs: Vec<EpisodeRecord> = (0..5)
+        .map(|id| {
+            let (cat, exact, ok, level) = match id {
+                0 => ("camera", true, true, 1),
+                1 => ("camera", true, false, 1),
+                2 => ("layout", true, true, 3),
+                3 => ("light", false, true, 2),
+                _ => ("light", false, false, 2),
+            };
+            let mut r = liberoplus(synthetic(id, Arm::Baseline, cat, ok), exact, "egl/mesa");
+            r.level = level;
+            r
+        })
+        .collect();
+    let paired = pair(&recs).unwrap();
+    let csv = success::arm_level_table(&paired).to_csv();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 4, "{csv}");
+    assert!(rows[0].starts_with("level 1,2,\"50.0 ["), "{csv}");
+    assert!(rows[1].starts_with("level 3,1,\"100.0 ["), "{csv}");
+    assert!(
+        rows[2].starts_with("\"total, LIBERO-plus's own episodes\",3,\"66.7 ["),
+        "{csv}"
+    );
+    assert!(
+        rows[3].starts_with("\"total, substitutes\",2,\"50.0 ["),
+        "{csv}"
+    );
+}
+
 /// By hand: camera exact 3 (2 successes, ids 0-2, NVIDIA), light substitutes 2 (1 success, ids 3-4, Mesa).
 /// A baseline-only run: no pairs, and the arm table has every row with the two totals kept apart.
 #[test]
