@@ -21,6 +21,7 @@ use crate::lexicon::{
     is_copula, is_filler, is_possessive_or_determiner, is_subordinator, prep_at, state_action,
     verb_at, Action, PrepKind,
 };
+use crate::plan::Relation;
 
 /// One sentence after the rules: the command's tokens, and the noun phrases of the preamble it dropped, which a
 /// pronoun of the command may still name (`The ketchup belongs with the condiments please pick it up`).
@@ -38,6 +39,7 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let tokens = there_as_place(tokens);
     for sentence in tokens.split(|t| t == STOP) {
         let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
+        let s = heating(s);
         let s = causative_state(s);
         let s = goal_clauses(s);
         let (preamble, s) = split_preamble(s);
@@ -61,17 +63,45 @@ fn opens_goal(words: &[&str], j: usize) -> bool {
     }
 }
 
+/// Whether a statement of its own starts at `words[i]`: a determiner or `it`, a few words with no preposition or
+/// command, and a copula (`the door is closed`, `it is turned on`). After a frame (`make sure the mug is inside
+/// the microwave and the door is closed`) such a conjunct is a second goal; `the yellow and white mug is …` is
+/// not one (no determiner after the `and`).
+fn statement_at(words: &[&str], i: usize) -> bool {
+    let start = match words.get(i) {
+        Some(&"it") => return words.get(i + 1).is_some_and(|w| is_copula(w)),
+        Some(w) if is_possessive_or_determiner(w) => i + 1,
+        _ => return false,
+    };
+    (start + 1..words.len().min(start + 7))
+        .take_while(|&k| {
+            !matches!(words[k], "and" | "then" | COMMA)
+                && prep_at(&words[k..]).is_none()
+                && !command_at(words, k)
+        })
+        .any(|k| is_copula(words[k]))
+}
+
 /// [`goal_statement`] on the sentence, and on each clause of it that starts with a goal frame after `and`
 /// (`put the bowl in the drawer and make sure the drawer is closed`, `… and that its closed`): a stated goal
 /// may follow a command as well as stand alone.
 pub(crate) fn goal_clauses(tokens: Vec<String>) -> Vec<String> {
     let words = strs(&tokens);
+    // A frame before `and`, and a statement of its own after the frame (`… is inside the microwave`), so that the
+    // conjunct is a second goal, not a second subject (`the soup and the box are in the basket`).
+    let framed_before = |j: usize| {
+        (0..j)
+            .rev()
+            .find(|&k| opens_goal(&words, k))
+            .is_some_and(|k| (k..j).any(|c| is_copula(words[c])))
+    };
     let mut cuts: Vec<usize> = (1..words.len())
         .filter(|&j| {
             matches!(words[j], "and" | "then")
-                && (j + 1..words.len())
+                && ((j + 1..words.len())
                     .find(|&k| !is_filler(words[k]))
                     .is_some_and(|k| opens_goal(&words, k))
+                    || (framed_before(j) && statement_at(&words, j + 1)))
         })
         .collect();
     if cuts.is_empty() {
@@ -115,6 +145,118 @@ pub(crate) fn with_placement(mut tokens: Vec<String>) -> Vec<String> {
         return tokens;
     }
     tokens.splice(with..with + 1, ["and", "put"].map(String::from));
+    tokens
+}
+
+/// Whether `word` names getting something hot (`heat`, `heating`).
+fn is_heat(word: &str) -> bool {
+    matches!(word, "heat" | "heating")
+}
+
+/// A participle that, after `get NP`, says the thing is to be heated (`get the moka pot brewing`).
+fn is_heating_state(word: &str) -> bool {
+    matches!(
+        word,
+        "brewing" | "going" | "heating" | "cooking" | "boiling" | "warming"
+    )
+}
+
+/// `heat up the stove` → `turn on the stove`; `heat the moka pot on the stove` → `put the moka pot on the stove
+/// and turn on the stove`; `get the moka pot brewing on the stove` reads as `heat the moka pot on the stove`:
+/// things get hot by turning on the heater they stand on, so heating one names the placement (if any) and the
+/// switching on. `the heat`, and `to heat …` as a purpose (`… on the stove to heat it`), are no command.
+pub(crate) fn heating(mut tokens: Vec<String>) -> Vec<String> {
+    // `get NP brewing [up] …` → `heat NP …`.
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        if words[i] == "get" {
+            let found = (i + 2..words.len())
+                .take_while(|&k| {
+                    !matches!(words[k], "and" | "then" | COMMA | STOP)
+                        && prep_at(&words[k..]).is_none()
+                })
+                .find(|&k| is_heating_state(words[k]));
+            if let Some(k) = found {
+                let up = usize::from(words.get(k + 1) == Some(&"up"));
+                tokens.drain(k..k + 1 + up);
+                tokens[i] = "heat".to_string();
+            }
+        }
+        i += 1;
+    }
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        let prev = i.checked_sub(1).map(|j| words[j]);
+        let purpose = prev == Some("to")
+            && !i
+                .checked_sub(2)
+                .is_some_and(|j| matches!(words[j], "you" | "me" | "us"));
+        // Only before its object or particle (`heat up …`, `heat the pot`, `heat it`), and not after a determiner
+        // or a describing preposition: `the heating element`, `used for heating` name no action of the plan; the
+        // gerund only where a gerund commands (`by heating`, `would you mind heating`, `… and heating`), not in
+        // `for proper heating its important to …`.
+        let next = words.get(i + 1).copied();
+        let commanded = next
+            .is_some_and(|n| matches!(n, "up" | "it" | "them") || is_possessive_or_determiner(n))
+            && (words[i] == "heat"
+                || prev.is_some_and(|p| {
+                    matches!(p, "by" | "mind" | "start" | "and" | "then" | COMMA)
+                }))
+            && prev.is_none_or(|p| {
+                !is_possessive_or_determiner(p)
+                    && (p == "by"
+                        || prep_at(&[p]).is_none_or(|q| q.kind == PrepKind::Rel(Relation::To)))
+            });
+        if !is_heat(words[i]) || purpose || !commanded {
+            i += 1;
+            continue;
+        }
+        let end = (i + 1..words.len())
+            .find(|&j| {
+                matches!(words[j], "and" | "then" | COMMA | STOP | "for")
+                    || is_filler(words[j])
+                    || is_subordinator(words[j])
+                    || (words[j] == "to" && j > i + 1)
+            })
+            .unwrap_or(words.len());
+        let span: Vec<String> = tokens[i + 1..end]
+            .iter()
+            .filter(|w| *w != "up")
+            .cloned()
+            .collect();
+        if span.is_empty() {
+            i += 1;
+            continue;
+        }
+        let sw = strs(&span);
+        let place = (1..sw.len()).find(|&k| {
+            prep_at(&sw[k..]).is_some_and(|p| {
+                matches!(
+                    p.kind,
+                    PrepKind::Rel(Relation::On | Relation::In | Relation::OnTop)
+                ) && k + p.len < sw.len()
+            })
+        });
+        let mut out: Vec<String> = Vec::new();
+        match place {
+            Some(k) => {
+                let len = prep_at(&sw[k..]).map_or(1, |p| p.len);
+                out.push("put".into());
+                out.extend(span.iter().cloned());
+                out.extend(["and", "turn", "on"].map(String::from));
+                out.extend(span[k + len..].iter().cloned());
+            }
+            None => {
+                out.extend(["turn", "on"].map(String::from));
+                out.extend(span);
+            }
+        }
+        let n = out.len();
+        tokens.splice(i..end, out);
+        i += n.max(1);
+    }
     tokens
 }
 
@@ -286,6 +428,7 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                         | "while"
                         | "of"
                         | "about"
+                        | "for"
                 )
         });
     // `the table setting we need`, `in the wrong place please …`: a verb with no object after `det word` is the
@@ -315,7 +458,14 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
             .rev()
             .find(|w| !is_filler(w))
             .is_some_and(|p| matches!(*p, "dont" | "never"));
+    // `access the drawer` commands; `for easy access later` names the act. A verb that is as often a noun is a
+    // command only before its object's determiner.
+    let noun_use = words[i] == "access"
+        && !words
+            .get(i + 1)
+            .is_some_and(|n| is_possessive_or_determiner(n));
     verb_at(&words[i..]).is_some()
+        && !noun_use
         && !get_state
         && !take_care
         && !stated
@@ -895,6 +1045,11 @@ mod tests {
     #[test]
     fn verbs_that_are_no_command_where_they_stand() {
         let words = |s: &'static str| s.split(' ').collect::<Vec<_>>();
+        // `access` commands before its object, not as the noun of `for easy access later`.
+        assert!(command_at(&words("access the middle drawer"), 0));
+        assert!(!command_at(&words("for easy access later put it"), 2));
+        // A gerund after `for` describes: `the cabinet used for storing items`.
+        assert!(!command_at(&words("the cabinet used for storing items"), 4));
         // A progressive after a copula, a gerund after `need`, the head of `det word verb`.
         assert!(!command_at(&words("the butter is getting soft"), 3));
         assert!(!command_at(
@@ -964,6 +1119,65 @@ mod tests {
         );
         // A question is no goal.
         assert!(!run("open the drawer and check if everything is in order").contains("put"));
+    }
+
+    #[test]
+    fn heating_a_thing_turns_on_its_heater() {
+        assert_eq!(
+            run("Could you heat up the stove for me"),
+            "turn on the stove for me"
+        );
+        assert_eq!(
+            run("Could you heat up the moka pot on the stove please"),
+            "put the moka pot on the stove and turn on the stove please"
+        );
+        assert_eq!(
+            run("put the moka pot on the stove and heat it up"),
+            "put the moka pot on the stove and turn on it"
+        );
+        // `get NP brewing` is `heat NP`.
+        assert_eq!(
+            run("Id like you to get the moka pot brewing on the stove"),
+            "put the moka pot on the stove and turn on the stove"
+        );
+        assert_eq!(run("get the stove heating up"), "turn on the stove");
+        // A noun, a describing gerund, a purpose: no command.
+        for kept in [
+            "place the pot on the heating element",
+            "put the pot on the heat source",
+            "put the mug in the appliance used for heating",
+        ] {
+            assert_eq!(run(kept), kept);
+        }
+        // The purpose goes as any other does.
+        assert_eq!(
+            run("turn on the stove to heat the pot"),
+            "turn on the stove"
+        );
+    }
+
+    #[test]
+    fn a_second_statement_after_a_framed_goal_is_one_more_goal() {
+        assert_eq!(
+            run(
+                "Make sure the yellow and white mug is inside the microwave and the door is closed"
+            ),
+            "put the yellow and white mug inside the microwave and close the door"
+        );
+        assert_eq!(
+            run("make sure the moka pot is on the stove and its turned on"),
+            "put the moka pot on the stove and turn on it"
+        );
+        // Two subjects of one statement are one goal.
+        assert_eq!(
+            run("Make sure the soup and the cream cheese box are in the basket"),
+            "put the soup and the cream cheese box in the basket"
+        );
+        // No frame, no goal: a command stays as it is.
+        assert_eq!(
+            run("put the mug in the microwave and the door is closed"),
+            "put the mug in the microwave and the door is closed"
+        );
     }
 
     #[test]

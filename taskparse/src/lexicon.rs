@@ -43,14 +43,17 @@ pub(crate) fn verb_kind(word: &str) -> Option<VerbKind> {
     Some(match word {
         "put" | "place" | "set" | "stack" | "move" | "drop" | "insert" | "transfer" | "bring"
         | "lay" | "deposit" | "load" | "relocate" | "carry" | "position" | "station" | "settle"
-        | "add" | "store" | "arrange" | "return" | "situate" | "shift" => VerbKind::Fixed(Transfer),
+        | "add" | "store" | "arrange" | "return" | "situate" | "shift" | "rest" | "posit" => {
+            VerbKind::Fixed(Transfer)
+        }
         "pick" | "grab" | "take" | "lift" | "grasp" | "get" | "fetch" | "retrieve" | "collect"
         | "raise" | "seize" => VerbKind::Fixed(Acquire),
         "push" | "slide" | "shove" | "nudge" | "pull" | "drag" | "thrust" | "propel" => {
             VerbKind::Slide
         }
         "secure" | "fasten" => VerbKind::Secure,
-        "open" => VerbKind::Fixed(Open),
+        // `access the middle compartment`: to reach into a drawer is to open it.
+        "open" | "access" => VerbKind::Fixed(Open),
         "close" | "shut" | "seal" => VerbKind::Fixed(Close),
         "turn" | "switch" | "flip" | "power" => VerbKind::OnOff,
         "activate" | "ignite" => VerbKind::Fixed(TurnOn),

@@ -224,6 +224,23 @@ proptest! {
         prop_assert_eq!(parse(&format!("{text} {tail}")), Ok(plan), "{} {}", text, tail);
     }
 
+    /// Heating a thing on a heater is placing it there and turning the heater on (`frame::heating`), and a goal
+    /// framed with `make sure` reads as the command that reaches it, a second statement after it too
+    /// (`frame::goal_clauses`).
+    #[test]
+    fn heating_and_stated_goals_read_as_their_commands(
+        object in select(PLAIN_OBJECTS),
+        heater in select(&["stove", "burner", "cooking appliance", "flat stove"][..]),
+        fixture in select(&["microwave", "top drawer of cabinet", "door"][..]),
+        lead in select(LEADS),
+        frame in select(&["make sure", "Please make sure", "Could you ensure", "Ensure that"][..]),
+    ) {
+        let heat = parse(&format!("{lead} heat up the {object} on the {heater}"));
+        prop_assert_eq!(heat, parse(&format!("put the {object} on the {heater} and turn on the {heater}")));
+        let goal = parse(&format!("{frame} the {object} is on the {heater} and the {fixture} is closed"));
+        prop_assert_eq!(goal, parse(&format!("put the {object} on the {heater} and close the {fixture}")));
+    }
+
     #[test]
     fn serde_round_trips_any_plan(phrases in prop::collection::vec(any::<String>(), 1..6), r in select(RELATIONS)) {
         let steps = phrases
