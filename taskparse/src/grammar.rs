@@ -64,6 +64,9 @@ pub(crate) struct Pp {
     pub text: Vec<String>,
     /// Whether it was negated (`not between …`): then it can only qualify, never be a destination.
     pub negated: bool,
+    /// Whether a relative clause introduced it (`the bowl that is next to the ramekin`, marked `which` by the
+    /// lexer): it qualifies the object before it, and is a destination only when no other phrase can be.
+    pub relative: bool,
     /// What it relates to.
     pub land: Landmark,
 }

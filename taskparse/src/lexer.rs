@@ -176,7 +176,15 @@ fn reduce_relatives(mut tokens: Vec<String>) -> Vec<String> {
             && !is_determiner(words[i - 1])
             && !is_conjunction(words[i - 1]);
         if j > i && after_noun && prep_at(&words[j..]).is_some() {
-            tokens.drain(i..j);
+            // `that is`, `which is`: a relative clause, kept as one mark (`which`), so the grammar knows the
+            // phrase after it qualifies the noun rather than saying where it goes (`put the bowl that is next to
+            // the ramekin on the plate`).
+            let relative = matches!(words[i], "that" | "which" | "who");
+            if relative {
+                tokens.splice(i..j, ["which".to_string()]);
+            } else {
+                tokens.drain(i..j);
+            }
         }
         i += 1;
     }
@@ -313,9 +321,10 @@ mod tests {
 
     #[test]
     fn reduced_relatives_leave_the_qualifier() {
+        // A relative pronoun stays as the mark `which`: what follows qualifies the noun.
         assert_eq!(
             toks("the bowl thats on the box"),
-            ["the", "bowl", "on", "the", "box"]
+            ["the", "bowl", "which", "on", "the", "box"]
         );
         assert_eq!(
             toks("the dish located next to the plate"),

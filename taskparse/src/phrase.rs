@@ -83,6 +83,11 @@ impl<'a> Cursor<'a> {
         Some(particle_action(self.kind, w))
     }
 
+    /// Whether the lexer's relative mark stands here: `which` right before a preposition.
+    pub(crate) fn relative_here(&self) -> bool {
+        self.peek() == Some("which") && prep_at(self.rest().get(1..).unwrap_or(&[])).is_some()
+    }
+
     /// `np := det* word+ ("of" det* word+)*`, with adjective coordination.
     pub(crate) fn noun_phrase(&mut self) -> Vec<String> {
         self.skip_determiners();
@@ -108,6 +113,7 @@ impl<'a> Cursor<'a> {
                 continue;
             }
             if prep_at(self.rest()).is_some()
+                || self.relative_here()
                 || (!words.is_empty() && self.particle_here().is_some())
             {
                 break;
@@ -185,13 +191,18 @@ impl<'a> Cursor<'a> {
                 Some(Some(_)) => break,
                 None => {}
             }
+            // `the bowl which next to the ramekin`: the lexer's mark of a reduced relative clause.
+            let relative = self.relative_here();
+            if relative {
+                self.at += 1;
+            }
             let negated = self.peek() == Some("not") && prep_at(&self.rest()[1..]).is_some();
             let start = self.at;
             if negated {
                 self.at += 1;
             }
             let Some(prep) = prep_at(self.rest()) else {
-                self.at = start;
+                self.at = start - usize::from(relative);
                 break;
             };
             let text: Vec<String> = self.words[start..self.at + prep.len]
@@ -213,6 +224,7 @@ impl<'a> Cursor<'a> {
                 prep,
                 text,
                 negated,
+                relative,
                 land,
             });
         }

@@ -56,10 +56,26 @@ fn join(words: &[String]) -> String {
 fn target_index(item: &Item, action: Action) -> Option<usize> {
     let pps = &item.pps;
     match action {
-        Action::Transfer | Action::Push => pps
-            .iter()
-            .position(|p| p.relation().is_some() && !matches!(p.land, Landmark::Position(_)))
-            .or_else(|| pps.iter().position(|p| p.relation().is_some())),
+        Action::Transfer | Action::Push => {
+            let placeable =
+                |p: &Pp| p.relation().is_some() && !matches!(p.land, Landmark::Position(_));
+            // `from its spot near the ramekin to the plate`: between a source and a phrase that says where to
+            // (`to`, `into`, `onto`), a spatial phrase says where the source is.
+            let from = pps.iter().position(|p| p.prep.kind == PrepKind::From);
+            let sent_later = |k: usize| {
+                pps[k + 1..]
+                    .iter()
+                    .any(|p| p.prep.directional && placeable(p) && !p.relative)
+            };
+            let qualifies = |k: usize| {
+                pps[k].relative
+                    || (from.is_some_and(|f| f < k) && !pps[k].prep.directional && sent_later(k))
+            };
+            (0..pps.len())
+                .find(|&k| placeable(&pps[k]) && !qualifies(k))
+                .or_else(|| pps.iter().position(placeable))
+                .or_else(|| pps.iter().position(|p| p.relation().is_some()))
+        }
         // A pick verb keeps `on the stove` as where the object is now; only `into`, `onto`, `to …` send it, and
         // not towards a bare position (`into the back` qualifies, as it would after `put`).
         Action::Acquire => pps.iter().position(|p| {

@@ -587,3 +587,35 @@ fn a_spatial_phrase_after_a_describing_participle_describes() {
         )]
     );
 }
+
+#[test]
+fn a_relative_clause_qualifies_and_a_source_keeps_its_place() {
+    // `that is next to the ramekin` says which bowl; `on the plate` where it goes.
+    assert_eq!(
+        steps("Could you put the black bowl thats next to the ramekin on the plate"),
+        [pp("black bowl next to ramekin", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("Ensure the black bowl thats on the ramekin is placed on the plate"),
+        [pp("black bowl on ramekin", "plate", Relation::On)]
+    );
+    // Without the relative pronoun the first spatial phrase is still the destination.
+    assert_eq!(
+        steps("put the black bowl next to the ramekin on the plate"),
+        [pp("black bowl", "ramekin on plate", Relation::Near)]
+    );
+    // Between a source and a `to`, a spatial phrase says where the source is.
+    assert_eq!(
+        steps("move the black bowl from its current spot on the ramekin to the plate"),
+        [pp(
+            "black bowl from its current spot on ramekin",
+            "plate",
+            Relation::To
+        )]
+    );
+    // With no `to` after it, a phrase after a source is the destination, as before.
+    assert_eq!(
+        steps("move the black bowl from the stove onto the plate"),
+        [pp("black bowl from stove", "plate", Relation::On)]
+    );
+}
