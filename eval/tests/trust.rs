@@ -220,6 +220,28 @@ fn regression_errored_episodes_exit_3_with_causes_and_are_retried() {
     );
 }
 
+/// Starts `eval`, waits until `out` holds `lines` lines (the header counts), sends `SIG{sig}`, and returns
+/// the run's output.
+fn signalled(m: &Path, out: &Path, args: &[&str], lines: usize, sig: &str) -> Output {
+    let child = eval(m, out, args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let t0 = Instant::now();
+    while std::fs::read_to_string(out).map_or(0, |s| s.lines().count()) < lines
+        && t0.elapsed() < Duration::from_secs(120)
+    {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let st = Command::new("kill")
+        .arg(format!("-{sig}"))
+        .arg(child.id().to_string())
+        .status()
+        .unwrap();
+    assert!(st.success());
+    child.wait_with_output().unwrap()
+}
+
 /// SIGINT and SIGTERM finish the record in flight, say how to resume and exit 130 / 143; the resumed file
 /// equals an uninterrupted run's.
 #[test]
@@ -231,23 +253,7 @@ fn a_signalled_eval_exits_130_or_143_and_resumes_to_the_uninterrupted_records() 
     assert!(run(eval(&m, &reference, &args)).status.success());
     for (sig, code) in [("INT", 130), ("TERM", 143)] {
         let out = d.join(format!("{sig}.jsonl"));
-        let child = eval(&m, &out, &args)
-            .stderr(std::process::Stdio::piped())
-            .spawn()
-            .unwrap();
-        let t0 = Instant::now();
-        while std::fs::read_to_string(&out).map_or(0, |s| s.lines().count()) < 2
-            && t0.elapsed() < Duration::from_secs(120)
-        {
-            std::thread::sleep(Duration::from_millis(20));
-        }
-        let st = Command::new("kill")
-            .arg(format!("-{sig}"))
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(st.success());
-        let o = child.wait_with_output().unwrap();
+        let o = signalled(&m, &out, &args, 2, sig);
         let e = stderr(&o);
         let n = records(&out).len();
         if n == 8 && o.status.success() {
@@ -282,33 +288,13 @@ fn regression_a_signal_during_episodes_never_ends_in_a_crash() {
     let m = manifest(&d);
     for round in 0..10_usize {
         let out = d.join(format!("r{round}.jsonl"));
-        let child = eval(
-            &m,
-            &out,
-            &["--max-steps", "120", "--limit", "4", "--jobs", "4"],
-        )
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-        let wait_for = 1 + round % 4;
-        let t0 = Instant::now();
-        while std::fs::read_to_string(&out).map_or(0, |s| s.lines().count()) < wait_for
-            && t0.elapsed() < Duration::from_secs(120)
-        {
-            std::thread::sleep(Duration::from_millis(20));
-        }
         let (sig, code) = if round % 2 == 0 {
             ("INT", 130)
         } else {
             ("TERM", 143)
         };
-        let st = Command::new("kill")
-            .arg(format!("-{sig}"))
-            .arg(child.id().to_string())
-            .status()
-            .unwrap();
-        assert!(st.success());
-        let o = child.wait_with_output().unwrap();
+        let args = ["--max-steps", "120", "--limit", "4", "--jobs", "4"];
+        let o = signalled(&m, &out, &args, 1 + round % 4, sig);
         if o.status.success() {
             continue; // the signal came after the last record
         }

@@ -257,6 +257,39 @@ impl Gauss {
     }
 }
 
+/// Replays recorded frames, one row per control step: end-effector xyz, gripper width, then two objects'
+/// xyz (ids 0 and 1), metres, as the regression tests hold them; returns (step, event) pairs, the first row
+/// being step `first_step`.
+pub fn replay(
+    fsm: &mut KinematicFsm,
+    rows: &[[f64; 10]],
+    first_step: usize,
+) -> Vec<(usize, Event)> {
+    let mut events = Vec::new();
+    for (i, f) in rows.iter().enumerate() {
+        let objects = [
+            ObjectObs {
+                id: 0,
+                position: Point3::new(f[4], f[5], f[6]),
+            },
+            ObjectObs {
+                id: 1,
+                position: Point3::new(f[7], f[8], f[9]),
+            },
+        ];
+        let obs = KinematicObs {
+            ee: Point3::new(f[0], f[1], f[2]),
+            gripper_width: f[3],
+            objects: &objects,
+            place_target: None,
+        };
+        if let Some(e) = fsm.observe(&obs) {
+            events.push((first_step + i, e));
+        }
+    }
+    events
+}
+
 /// Runs a fresh default machine over the frames; returns (frame index, event) pairs.
 pub fn run(frames: &[Frame]) -> Vec<(usize, Event)> {
     let mut fsm = KinematicFsm::default();

@@ -8,8 +8,8 @@
 //! reported a soft empty grasp at step 65, and ProbeAct's push-back broke an episode the baseline won.
 //! The fix: the object has "stayed" only if it stayed over the whole window *and* over its newer half.
 
-use nalgebra::Point3;
-use probeact_fsm::{Detector, Event, KinematicFsm, KinematicObs, ObjectObs};
+use probeact_fsm::synth::replay;
+use probeact_fsm::{Event, KinematicFsm};
 
 /// Steps 20–94 of the episode: end-effector xyz, gripper width, bowl xyz, plate xyz (metres).
 const FRAMES: &[[f64; 10]] = &[
@@ -242,29 +242,7 @@ const FRAMES: &[[f64; 10]] = &[
 
 #[test]
 fn regression_rim_slip_lag_is_not_a_soft_empty_grasp() {
-    let mut fsm = KinematicFsm::default();
-    let mut events = Vec::new();
-    for (i, f) in FRAMES.iter().enumerate() {
-        let objects = [
-            ObjectObs {
-                id: 0,
-                position: Point3::new(f[4], f[5], f[6]),
-            },
-            ObjectObs {
-                id: 1,
-                position: Point3::new(f[7], f[8], f[9]),
-            },
-        ];
-        let obs = KinematicObs {
-            ee: Point3::new(f[0], f[1], f[2]),
-            gripper_width: f[3],
-            objects: &objects,
-            place_target: None,
-        };
-        if let Some(e) = fsm.observe(&obs) {
-            events.push((i + 20, e));
-        }
-    }
+    let events = replay(&mut KinematicFsm::default(), FRAMES, 20);
     assert!(
         matches!(
             events.as_slice(),

@@ -11,8 +11,8 @@
 
 #![allow(clippy::unwrap_used)]
 
-use nalgebra::Point3;
-use probeact_fsm::{Detector, Event, FsmConfig, KinematicFsm, KinematicObs, ObjectObs};
+use probeact_fsm::synth::replay;
+use probeact_fsm::{Event, FsmConfig, KinematicFsm};
 
 /// Steps 180–239 of the episode: end-effector xyz, gripper width, bowl xyz, plate xyz (metres).
 const FRAMES: &[[f64; 10]] = &[
@@ -199,30 +199,7 @@ const FRAMES: &[[f64; 10]] = &[
 ];
 
 fn events(config: FsmConfig) -> Vec<(usize, Event)> {
-    let mut fsm = KinematicFsm::new(config).unwrap();
-    let mut events = Vec::new();
-    for (i, f) in FRAMES.iter().enumerate() {
-        let objects = [
-            ObjectObs {
-                id: 0,
-                position: Point3::new(f[4], f[5], f[6]),
-            },
-            ObjectObs {
-                id: 1,
-                position: Point3::new(f[7], f[8], f[9]),
-            },
-        ];
-        let obs = KinematicObs {
-            ee: Point3::new(f[0], f[1], f[2]),
-            gripper_width: f[3],
-            objects: &objects,
-            place_target: None,
-        };
-        if let Some(e) = fsm.observe(&obs) {
-            events.push((i + 180, e));
-        }
-    }
-    events
+    replay(&mut KinematicFsm::new(config).unwrap(), FRAMES, 180)
 }
 
 #[test]
