@@ -575,6 +575,8 @@ fn is_statement_filler(word: &str) -> bool {
             | "all"
             | "stowed"
             | "away"
+            | "centered"
+            | "centred"
     )
 }
 
@@ -597,6 +599,36 @@ fn is_modal(word: &str) -> bool {
     )
 }
 
+/// `belongs`, `goes`: a verb that says where a thing should be, read like a copula in a stated goal (`the wine
+/// bottle belongs on the cabinet top`).
+fn is_belonging(word: &str) -> bool {
+    matches!(word, "belongs" | "belong" | "goes" | "go")
+}
+
+/// `For optimal storage the wine bottle`, `To maintain our order the bowl`: a subject that opens with a
+/// preposition or an infinitive is an adverbial followed by the subject proper, which starts at its last
+/// determiner not inside an `of` phrase (`the wine bottle`). Any other subject comes back unchanged.
+fn leading_adverbial_dropped(subject: Vec<&str>) -> Vec<&str> {
+    let opens = subject.first().is_some_and(|w| {
+        prep_at(&subject).is_some()
+            || (*w == "following" || *w == "as")
+            || (*w == "to"
+                && subject
+                    .get(1)
+                    .is_some_and(|n| !is_possessive_or_determiner(n)))
+    });
+    if !opens {
+        return subject;
+    }
+    let last_det = (1..subject.len())
+        .rev()
+        .find(|&k| crate::lexicon::is_article(subject[k]) && subject[k - 1] != "of");
+    match last_det {
+        Some(k) if k + 1 < subject.len() => subject[k..].to_vec(),
+        _ => subject,
+    }
+}
+
 /// A stated goal rewritten as the command that reaches it, or `None` when the sentence is not one.
 ///
 /// `[frame] NP copula [filler*] (state | prep …)` and `[frame] NP (turned|placed …) (state | prep …)` after
@@ -607,6 +639,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     let first_command = (0..words.len()).find(|&i| command_at(&words, i));
     let pivot = (0..words.len()).find(|&i| {
         is_copula(words[i])
+            || is_belonging(words[i])
             || is_containing(&words, i)
             || (matches!(words[i], "need" | "want" | "like" | "have") && i + 1 < words.len())
     })?;
@@ -669,7 +702,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
                 words[pivot + 1..].to_vec(),
             )
         };
-    let mut subject: Vec<&str> = subject
+    let mut subject: Vec<&str> = leading_adverbial_dropped(subject)
         .into_iter()
         .filter(|w| !matches!(*w, "you" | "to" | "be" | "have" | "has" | "get" | "gets"))
         .collect();
@@ -875,7 +908,13 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
             && words
                 .get(i + 2)
                 .is_some_and(|o| is_possessive_or_determiner(o) || matches!(*o, "it" | "them"));
-        if is_subordinator(w) || prohibition || tag || participial || purpose {
+        // `… on the plate thats the standard procedure here`: `that is` and an article comment on what was said.
+        let comment = w == "that"
+            && words.get(i + 1) == Some(&"is")
+            && words
+                .get(i + 2)
+                .is_some_and(|a| crate::lexicon::is_article(a));
+        if is_subordinator(w) || prohibition || tag || participial || purpose || comment {
             let end = (i + 1..words.len())
                 .find(|&j| boundary_at(&words, j))
                 .unwrap_or(words.len());
@@ -1153,6 +1192,32 @@ mod tests {
         assert_eq!(
             run("turn on the stove to heat the pot"),
             "turn on the stove"
+        );
+    }
+
+    #[test]
+    fn belongs_and_goes_state_a_goal_after_an_adverbial() {
+        assert_eq!(
+            run("For optimal storage conditions the wine bottle belongs on the cabinet top"),
+            "put the wine bottle on the cabinet top"
+        );
+        assert_eq!(
+            run("To maintain our kitchens organization the wine bottle goes on the cabinet top"),
+            "put the wine bottle on the cabinet top"
+        );
+        assert_eq!(
+            run("For proper table arrangement the black bowl should be centered on the plate"),
+            "put the black bowl on the plate"
+        );
+        // A subject with no adverbial keeps its qualifiers.
+        assert_eq!(
+            run("the bowl in the top drawer goes on the plate"),
+            "put the bowl in the top drawer on the plate"
+        );
+        // A comment after the goal goes.
+        assert_eq!(
+            run("The bowl goes on the plate thats the standard procedure here"),
+            "put the bowl on the plate"
         );
     }
 

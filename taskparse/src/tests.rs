@@ -367,8 +367,9 @@ fn unseen_nouns_parse_the_same_way() {
 fn errors_name_the_problem() {
     assert_eq!(parse(""), Err(ParseError::Empty));
     assert_eq!(parse(" ,. ;"), Err(ParseError::Empty));
+    // `the bowl goes on the plate` is a stated goal now (`frame::goal_statement`); a verb nobody knows is not.
     assert!(matches!(
-        parse("the bowl goes on the plate"),
+        parse("wash the bowl on the plate"),
         Err(ParseError::UnknownVerb { clause: 0, .. })
     ));
     assert!(matches!(
