@@ -31,6 +31,9 @@ pub(crate) struct Sentence {
     pub context: Vec<Mention>,
     /// The command's tokens.
     pub tokens: Vec<String>,
+    /// Whether the sentence as written holds a command or a goal frame (`make sure`); one that holds neither is
+    /// a statement, which beside a sentence that commands is its preamble ([`drop_comments`]).
+    pub asks: bool,
 }
 
 /// Applies the four rules to every sentence of `tokens`.
@@ -38,6 +41,8 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let mut out = Vec::new();
     let tokens = there_as_place(tokens);
     for sentence in tokens.split(|t| t == STOP) {
+        let raw = strs(sentence);
+        let asks = (0..raw.len()).any(|i| command_at(&raw, i) || opens_goal(&raw, i));
         let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
         let s = heating(s);
         let s = causative_state(s);
@@ -46,9 +51,33 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
         out.push(Sentence {
             context: mentions(&strs(&preamble)),
             tokens: drop_adjuncts(with_placement(with_state(s))),
+            asks,
         });
     }
-    out
+    drop_comments(out)
+}
+
+/// `Put the bowl on the plate. It helps with organization`, `The bowl is in your way. Just put it on the
+/// cabinet`: a sentence that neither commands nor frames a goal, beside one that does, comments on the task or
+/// says how things are; it adds no step, and what it talks about stays an antecedent. So does a sentence left
+/// with no command after the rules (`Its important to …`).
+fn drop_comments(mut sentences: Vec<Sentence>) -> Vec<Sentence> {
+    let commands = |s: &Sentence| {
+        let words = strs(&s.tokens);
+        (0..words.len()).any(|i| command_at(&words, i))
+    };
+    if !sentences.iter().any(|s| s.asks && commands(s)) {
+        return sentences;
+    }
+    for s in &mut sentences {
+        if !s.tokens.is_empty() && (!commands(s) || !s.asks) {
+            let words = strs(&s.tokens);
+            let mut context = mentions(&words);
+            s.context.append(&mut context);
+            s.tokens.clear();
+        }
+    }
+    sentences
 }
 
 /// Words that open a stated goal (`make sure`, `ensure`, `confirm`, `be certain`).
@@ -323,6 +352,12 @@ pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
             ["handle" | "handling" | "do" | "manage", w, ..] if pro(w) => 2,
             ["handle" | "handling", "both", "items", ..] => 3,
             ["make", "that" | "this" | "the", "adjustment" | "change", ..] => 3,
+            // `could you arrange the mugs`, then how: a plural with nowhere to go sums up the request.
+            ["arrange" | "organize" | "sort", d, n, ..]
+                if crate::lexicon::is_article(d) && crate::lexicon::singular(n) != *n =>
+            {
+                3
+            }
             _ => 0,
         };
         // Only at the end of the sentence or before `for me`, `please`, `now`: elsewhere the verb has an object.
@@ -442,6 +477,11 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                 || is_subordinator(n)
                 || crate::lexicon::is_conjunction(n)
                 || matches!(*n, COMMA | "we" | "i" | "you")
+                // `our table setting routine`: a gerund between nouns is part of the compound.
+                || (words[i].ends_with("ing")
+                    && !is_closed_class(n)
+                    && !is_possessive_or_determiner(n)
+                    && verb_at(&[n]).is_none())
         });
     // `when you get a chance`, `we place bowls on plates`: a verb with a subject states, it does not command;
     // `could you put …` asks, and is one. `is set`, `dont set it anywhere`: a participle, a prohibition.
@@ -1096,6 +1136,14 @@ mod tests {
             3
         ));
         assert!(!command_at(&words("for the table setting we need"), 3));
+        assert!(!command_at(
+            &words("its part of our table setting routine"),
+            5
+        ));
+        assert!(command_at(
+            &words("pick up the bowl placing it on the plate"),
+            4
+        ));
         assert!(!command_at(&words("please take care to put it"), 1));
         assert!(command_at(
             &words("after washing your hands open microwave"),
@@ -1192,6 +1240,30 @@ mod tests {
         assert_eq!(
             run("turn on the stove to heat the pot"),
             "turn on the stove"
+        );
+    }
+
+    #[test]
+    fn a_sentence_that_neither_commands_nor_frames_a_goal_is_a_comment() {
+        assert_eq!(
+            run("Would you mind putting the bowl on the plate It helps with organization"),
+            "putting the bowl on the plate . "
+        );
+        assert_eq!(
+            run("The bowl is in your way. Just put it up on the cabinet"),
+            " . put it up on the cabinet"
+        );
+        // A framed goal in a sentence of its own stays a goal.
+        assert_eq!(
+            run("Make sure the bowl is on the plate. Close the drawer"),
+            "put the bowl on the plate . close the drawer"
+        );
+        // With no command anywhere, a statement is the goal it states.
+        assert_eq!(run("the bowl is on the plate"), "put the bowl on the plate");
+        // A request summed up before it is spelled out.
+        assert_eq!(
+            run("Could you arrange the mugs. Put the white one on the left plate"),
+            " . put the white one on the left plate"
         );
     }
 

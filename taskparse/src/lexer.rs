@@ -19,6 +19,7 @@ const POSSESSIVE: &str = "'s";
 
 /// Lower-cases and splits `input` into tokens, then rewrites possessives.
 pub(crate) fn tokenize(input: &str) -> Vec<String> {
+    let input = capital_sentences(input);
     let chars: Vec<char> = input
         .chars()
         .flat_map(char::to_lowercase)
@@ -48,6 +49,63 @@ pub(crate) fn tokenize(input: &str) -> Vec<String> {
     }
     flush(&mut word, &mut tokens);
     reduce_relatives(rewrite_possessives(canonical_phrases(its_is(tokens))))
+}
+
+/// `… in the bottom drawer of the cabinet Be sure to close it`: with no punctuation, a capitalised word after a
+/// lower-case one starts a sentence when it is a word that opens one (a verb the parser knows, a pronoun, a
+/// modal, politeness or a lead-in such as `Remember`); a `.` is put before it. Names (`the Italian coffee
+/// maker`) and text written all in one case are left as they are.
+fn capital_sentences(input: &str) -> std::borrow::Cow<'_, str> {
+    let opens = |w: &str| {
+        let bare: String = w
+            .chars()
+            .filter(|c| c.is_alphanumeric() || *c == '\'')
+            .collect();
+        let lower = bare.to_lowercase();
+        let first = contraction(&lower).map_or(lower.as_str(), |c| c[0]);
+        crate::lexicon::verb_kind(first).is_some()
+            || crate::lexicon::is_filler(first)
+            || crate::frame::is_leadin(first)
+            || matches!(
+                first,
+                "it" | "its"
+                    | "the"
+                    | "this"
+                    | "that"
+                    | "would"
+                    | "will"
+                    | "thanks"
+                    | "thank"
+                    | "let"
+                    | "ignore"
+            )
+    };
+    let capitalised = |w: &str| {
+        let mut cs = w.chars().filter(|c| c.is_alphabetic());
+        cs.next().is_some_and(char::is_uppercase) && cs.all(char::is_lowercase)
+    };
+    let lower_word = |w: &str| {
+        w.chars().all(|c| c.is_alphanumeric() && !c.is_uppercase())
+            && w.chars().any(char::is_alphabetic)
+    };
+    let words: Vec<&str> = input.split_whitespace().collect();
+    let cuts: Vec<usize> = (1..words.len())
+        .filter(|&i| lower_word(words[i - 1]) && capitalised(words[i]) && opens(words[i]))
+        .collect();
+    if cuts.is_empty() {
+        return std::borrow::Cow::Borrowed(input);
+    }
+    let mut out = String::with_capacity(input.len() + 2 * cuts.len());
+    for (i, w) in words.iter().enumerate() {
+        if i > 0 {
+            out.push(' ');
+        }
+        if cuts.contains(&i) {
+            out.push_str(". ");
+        }
+        out.push_str(w);
+    }
+    std::borrow::Cow::Owned(out)
 }
 
 /// `its closed`, `its turned on`: `its` before a state or a participle is `it is` written without its
@@ -294,6 +352,31 @@ mod tests {
         assert_eq!(
             toks("the bowl right of the plate").join(" "),
             "the bowl right of the plate"
+        );
+    }
+
+    #[test]
+    fn a_capitalised_opener_mid_text_starts_a_sentence() {
+        assert_eq!(
+            toks("put it in the drawer Be sure to close it").join(" "),
+            "put it in the drawer . be sure to close it"
+        );
+        assert_eq!(
+            toks("pick up the bowl Its next to the plate").join(" "),
+            "pick up the bowl . its next to the plate"
+        );
+        // Names, a sentence's own start, and text in one case stay as they are.
+        assert_eq!(
+            toks("Position the Italian coffee maker on the stove").join(" "),
+            "position the italian coffee maker on the stove"
+        );
+        assert_eq!(
+            toks("PUT IT IN THE DRAWER BE SURE").join(" "),
+            "put it in the drawer be sure"
+        );
+        assert_eq!(
+            toks("put it down. Then close it").join(" "),
+            "put it down . then close it"
         );
     }
 

@@ -122,6 +122,13 @@ const LEADS: &[&str] = &[
     "Lets get organized",
     "On this lovely morning could you",
 ];
+/// Sentences that comment on the task, as LIBERO-plus writes them after or before the command.
+const COMMENTS: &[&str] = &[
+    "It helps with organization",
+    "Thanks",
+    "The guests will be here soon",
+    "It is a lovely morning",
+];
 /// Endings that add no step.
 const TAILS: &[&str] = &[
     "please",
@@ -239,6 +246,20 @@ proptest! {
         prop_assert_eq!(heat, parse(&format!("put the {object} on the {heater} and turn on the {heater}")));
         let goal = parse(&format!("{frame} the {object} is on the {heater} and the {fixture} is closed"));
         prop_assert_eq!(goal, parse(&format!("put the {object} on the {heater} and close the {fixture}")));
+    }
+
+    /// A sentence that neither commands nor frames a goal, before or after the command, adds no step
+    /// (`frame::drop_comments`); without punctuation a capitalised opener starts it (`lexer::capital_sentences`).
+    #[test]
+    fn comment_sentences_never_change_the_plan(
+        steps in prop::collection::vec(step(), 1..4),
+        comment in select(COMMENTS),
+        stop in select(&[". ", " "][..]),
+    ) {
+        let plan = Plan { steps };
+        let text = plan.to_string();
+        prop_assert_eq!(parse(&format!("{text}{stop}{comment}")), Ok(plan.clone()), "{} {}", text, comment);
+        prop_assert_eq!(parse(&format!("{comment}. {text}")), Ok(plan), "{} {}", comment, text);
     }
 
     #[test]
