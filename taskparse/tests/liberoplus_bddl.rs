@@ -34,16 +34,17 @@ const EXCEPTIONS: &[(&str, &str, &str)] = &[(
 )];
 
 /// Issue 20 asks for 98 % of the distinct variants, overall and in every suite; not met yet (see the README's
-/// table), so the test holds the floors measured on 2026-12-20 instead, each rounded down to the per cent, and
-/// prints the gap: a rule that loses variants fails here, one that gains them raises the floor by hand.
+/// table), so the test holds the floors measured on 2026-12-21 instead (485/498, 490/494, 466/495, 402/451;
+/// 1,843/1,938), each rounded down to the per cent, and prints the gap: a rule that loses variants fails here,
+/// one that gains them raises the floor by hand.
 const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
-    ("libero_spatial", 0.94),
-    ("libero_object", 0.98),
-    ("libero_goal", 0.90),
-    ("libero_10", 0.84),
+    ("libero_spatial", 0.97),
+    ("libero_object", 0.99),
+    ("libero_goal", 0.94),
+    ("libero_10", 0.89),
 ];
-const FLOOR_ALL: f64 = 0.92;
+const FLOOR_ALL: f64 = 0.95;
 
 fn bddl_root() -> PathBuf {
     let deps = std::env::var_os("PROBEACT_DEPS")
