@@ -3,6 +3,7 @@
 //!
 //! ```text
 //! cargo run --release -p probeact-eval --example expert_trace -- libero_spatial 0 0
+//! cargo run --release -p probeact-eval --example expert_trace -- libero_10 8 0 shape=moka_pot_1
 //! ```
 
 use probeact_eval::episode::{episode_seed, run_episode, EpisodeConfig};
@@ -100,6 +101,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         _ => return Err("usage: expert_trace SUITE TASK INIT [all]".into()),
     };
     let mut env = Env::new(&DataPaths::from_env(), suite, &task, EnvConfig::default())?;
+    if let Some(name) = args.get(4).and_then(|a| a.strip_prefix("shape=")) {
+        // The collision boxes of one instance after the reset (`shape=moka_pot_1`).
+        let seed = episode_seed(7, env.task.index, init);
+        env.reset(init, seed)?;
+        let s = probeact_eval::policy::expert::scene::instance(&env, name)?;
+        println!("{name} at {:.3?}", s.pos);
+        for b in &s.shape.boxes {
+            println!(
+                "  centre {:.4?} half {:.4?} rot {:.4?}",
+                b.center, b.half, b.rot
+            );
+        }
+        return Ok(());
+    }
     let all = args.get(4).is_some_and(|a| a == "all");
     let mut p = Traced {
         inner: ScriptedExpert::default(),
@@ -120,6 +135,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         "{} success {} steps {}",
         env.task.language, o.success, o.steps
     );
+    for (a, holds) in env.goal_atoms().iter().zip(env.atoms()) {
+        println!("  goal {a}: {holds}");
+    }
     for (k, v) in env.observation().objects {
         println!("  {k} ({:.3},{:.3},{:.3})", v[0], v[1], v[2]);
     }

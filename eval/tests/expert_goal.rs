@@ -78,3 +78,44 @@ fn a_drawer_region_goal_opens_the_drawer_first() {
     assert_eq!(knob.goal, JointGoal::TurnOn);
     assert_eq!(knob.category, "flat_stove");
 }
+
+/// libero_10's two-step tasks follow the instruction's plan, not the BDDL goal's order: the drawer that the
+/// bowl goes into is opened, filled, then pushed shut (`Close` is the goal's first atom); the stove is
+/// turned on before the moka pot goes on it.
+#[test]
+fn two_step_tasks_follow_the_plan() {
+    use probeact_eval::policy::expert::fixture::JointGoal;
+    use probeact_eval::policy::expert::scene::{skills_for, Skill};
+    let paths = DataPaths::from_env();
+    let env = Env::new(
+        &paths,
+        Suite::Ten,
+        "KITCHEN_SCENE4_put_the_black_bowl_in_the_bottom_drawer_of_the_cabinet_and_close_it",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let goal = env.goal_atoms();
+    assert_eq!(goal[0].predicate, "close", "{goal:?}");
+    let skills = skills_for(&env, &goal).unwrap();
+    let [Skill::Articulate(open), Skill::PickPlace { object, atom, .. }, Skill::Articulate(close)] =
+        skills.as_slice()
+    else {
+        panic!("{skills:?}");
+    };
+    assert_eq!((open.goal, close.goal), (JointGoal::Open, JointGoal::Close));
+    assert_eq!(open.joint, close.joint);
+    assert_eq!((object.as_str(), *atom), ("akita_black_bowl_1", 1));
+    let env = Env::new(
+        &paths,
+        Suite::Ten,
+        "KITCHEN_SCENE3_turn_on_the_stove_and_put_the_moka_pot_on_it",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let skills = skills_for(&env, &env.goal_atoms()).unwrap();
+    let [Skill::Articulate(knob), Skill::PickPlace { object, .. }] = skills.as_slice() else {
+        panic!("{skills:?}");
+    };
+    assert_eq!(knob.goal, JointGoal::TurnOn);
+    assert_eq!(object, "moka_pot_1");
+}

@@ -1,6 +1,6 @@
 //! `probeact expert-eval`: the scripted expert's success rate per task, on worker threads, with a progress bar.
 
-use super::nominal::{run_nominal, NominalRun};
+use super::nominal::{run_nominal_all, NominalRun};
 use super::Range;
 use crate::episode::{EpisodeConfig, EpisodeOutcome};
 use crate::error::EvalError;
@@ -103,7 +103,7 @@ pub fn run(args: &ExpertEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
         .iter()
         .flat_map(|t| args.inits.values().into_iter().map(move |i| (*t, i)))
         .collect();
-    let outcomes = run_nominal(
+    let all = run_nominal_all(
         &NominalRun {
             suite,
             episodes,
@@ -120,26 +120,49 @@ pub fn run(args: &ExpertEvalArgs) -> Result<Vec<EpisodeOutcome>, EvalError> {
         },
         || Ok(ScriptedExpert::new(expert.clone())),
     )?;
-    print!("{}", table(suite, &outcomes));
-    Ok(outcomes)
+    let errors: Vec<(usize, usize, String)> = all
+        .errors
+        .iter()
+        .map(|(t, i, e)| (*t, *i, e.to_string()))
+        .collect();
+    print!("{}", table_with_errors(suite, &all.outcomes, &errors));
+    match all.errors.into_iter().next() {
+        Some((_, _, e)) => Err(e),
+        None => Ok(all.outcomes),
+    }
 }
 
 /// The per-task success table.
 pub fn table(suite: Suite, outcomes: &[EpisodeOutcome]) -> String {
-    let mut per: BTreeMap<usize, (usize, usize, usize)> = BTreeMap::new();
+    table_with_errors(suite, outcomes, &[])
+}
+
+/// The per-task success table, where an episode that ended in an error (`(task, init, why)`) counts as a
+/// failure of its task (mean steps are over the finished episodes) and is listed with the reason.
+pub fn table_with_errors(
+    suite: Suite,
+    outcomes: &[EpisodeOutcome],
+    errors: &[(usize, usize, String)],
+) -> String {
+    // (successes, episodes, steps of the finished ones, finished ones)
+    let mut per: BTreeMap<usize, (usize, usize, usize, usize)> = BTreeMap::new();
     for o in outcomes {
         let e = per.entry(o.task).or_default();
         e.0 += usize::from(o.success);
         e.1 += 1;
         e.2 += o.steps;
+        e.3 += 1;
+    }
+    for (t, _, _) in errors {
+        per.entry(*t).or_default().1 += 1;
     }
     let mut s = format!("{suite}: scripted expert\n task  success  episodes  mean steps\n");
-    for (t, (ok, n, steps)) in &per {
+    for (t, (ok, n, steps, finished)) in &per {
         s += &format!(
             " {t:>4}  {:>6.1}%  {:>8}  {:>10.1}\n",
             100.0 * *ok as f64 / *n as f64,
             n,
-            *steps as f64 / *n as f64
+            *steps as f64 / (*finished).max(1) as f64
         );
     }
     let ok: usize = per.values().map(|v| v.0).sum();
@@ -147,13 +170,56 @@ pub fn table(suite: Suite, outcomes: &[EpisodeOutcome]) -> String {
     if n > 0 {
         s += &format!(" all   {:>6.1}%  {n:>8}\n", 100.0 * ok as f64 / n as f64);
     }
-    let failed: Vec<String> = outcomes
+    let mut failed: Vec<(usize, usize)> = outcomes
         .iter()
         .filter(|o| !o.success)
-        .map(|o| format!("{}/{}", o.task, o.init))
+        .map(|o| (o.task, o.init))
+        .chain(errors.iter().map(|(t, i, _)| (*t, *i)))
         .collect();
+    failed.sort();
     if !failed.is_empty() {
-        s += &format!(" failed (task/init): {}\n", failed.join(" "));
+        let f: Vec<String> = failed.iter().map(|(t, i)| format!("{t}/{i}")).collect();
+        s += &format!(" failed (task/init): {}\n", f.join(" "));
+    }
+    for (t, i, why) in errors {
+        s += &format!(" error {t}/{i}: {why}\n");
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn outcome(task: usize, init: usize, success: bool, steps: usize) -> EpisodeOutcome {
+        EpisodeOutcome {
+            suite: "libero_goal".into(),
+            task,
+            init,
+            seed: 0,
+            success,
+            steps,
+            queries: steps,
+        }
+    }
+
+    #[test]
+    fn an_episode_that_errs_is_a_listed_failure() {
+        let outcomes = [outcome(0, 0, true, 100), outcome(0, 1, false, 300)];
+        let errors = [(0, 2, "cannot grasp plate_1".to_string())];
+        let t = table_with_errors(Suite::Goal, &outcomes, &errors);
+        // 1 of 3 episodes, mean steps over the two that finished.
+        assert!(t.contains("    0    33.3%         3       200.0"), "{t}");
+        assert!(t.contains(" all     33.3%         3"), "{t}");
+        assert!(t.contains("failed (task/init): 0/1 0/2"), "{t}");
+        assert!(t.contains("error 0/2: cannot grasp plate_1"), "{t}");
+        // No errors: the plain table.
+        assert_eq!(
+            table(Suite::Goal, &outcomes),
+            table_with_errors(Suite::Goal, &outcomes, &[])
+        );
+        // Only errors: a task with no finished episode still gets a row.
+        let t = table_with_errors(Suite::Goal, &[], &errors);
+        assert!(t.contains("    0     0.0%         1         0.0"), "{t}");
+    }
 }

@@ -37,11 +37,37 @@ pub struct NominalRun {
     pub stop_on_error: bool,
 }
 
-/// Runs every episode; returns the outcomes sorted by (task, init).
+/// Runs every episode; returns the outcomes sorted by (task, init), or the first episode's error.
 pub fn run_nominal<P: Policy>(
     run: &NominalRun,
     make_policy: impl Fn() -> Result<P, EvalError> + Sync,
 ) -> Result<Vec<EpisodeOutcome>, EvalError> {
+    let all = run_nominal_all(run, make_policy)?;
+    match all.errors.into_iter().next() {
+        Some((_, _, e)) => Err(e),
+        None => Ok(all.outcomes),
+    }
+}
+
+/// An episode's `(task, init)` and its error.
+type EpisodeError = ((usize, usize), EvalError);
+
+/// What [`run_nominal_all`] ran: the episodes that finished, and those that ended in an error.
+#[derive(Debug)]
+pub struct NominalResults {
+    /// Finished episodes, sorted by (task, init).
+    pub outcomes: Vec<EpisodeOutcome>,
+    /// `(task, init, error)` of every episode that ended in an error, sorted by (task, init) (always empty
+    /// with [`NominalRun::stop_on_error`], which returns the error instead).
+    pub errors: Vec<(usize, usize, EvalError)>,
+}
+
+/// Runs every episode; an episode's error is kept beside the outcomes (or returned at once with
+/// [`NominalRun::stop_on_error`]).
+pub fn run_nominal_all<P: Policy>(
+    run: &NominalRun,
+    make_policy: impl Fn() -> Result<P, EvalError> + Sync,
+) -> Result<NominalResults, EvalError> {
     let bar = progress(run.episodes.len(), "episodes", run.quiet);
     let paths = DataPaths::from_env();
     let mut file = match &run.out {
@@ -52,22 +78,30 @@ pub fn run_nominal<P: Policy>(
         None => None,
     };
     let mut outcomes = Vec::new();
-    let mut first_err = None;
+    let mut errors = Vec::new();
     let pooled = run_pool(
         run.episodes.clone(),
         run.jobs,
         || Ok((make_policy()?, None::<Env>)),
         |(policy, env), (task, init)| {
+            let at = (task, init);
             if env.as_ref().is_none_or(|e| e.task.index != task) {
-                let mut e = Env::new(&paths, run.suite, &task.to_string(), EnvConfig::default())?;
+                let mut e = Env::new(&paths, run.suite, &task.to_string(), EnvConfig::default())
+                    .map_err(|e| Box::new((at, e.into())))?;
                 if let Some(c) = &run.cameras {
-                    e.enable_cameras(c.clone())?;
+                    e.enable_cameras(c.clone())
+                        .map_err(|e| Box::new((at, e.into())))?;
                 }
                 *env = Some(e);
             }
-            let e = env.as_mut().ok_or(EvalError::Config {
-                field: "task".into(),
-                reason: "no environment".into(),
+            let e = env.as_mut().ok_or_else(|| {
+                Box::new((
+                    at,
+                    EvalError::Config {
+                        field: "task".into(),
+                        reason: "no environment".into(),
+                    },
+                ))
             })?;
             run_episode(
                 e,
@@ -77,15 +111,16 @@ pub fn run_nominal<P: Policy>(
                 &run.config,
                 |_, _| {},
             )
+            .map_err(|e| Box::new((at, e)))
         },
-        |r: Result<EpisodeOutcome, EvalError>| {
+        |r: Result<EpisodeOutcome, Box<EpisodeError>>| {
             bar.inc(1);
-            let o = match r {
+            let o = match r.map_err(|b| *b) {
                 Ok(o) => o,
-                Err(e) if run.stop_on_error => return Err(e),
-                Err(e) => {
-                    bar.println(format!("episode failed: {e}"));
-                    first_err.get_or_insert(e);
+                Err((_, e)) if run.stop_on_error => return Err(e),
+                Err(((task, init), e)) => {
+                    bar.suspend(|| eprintln!("episode {task}/{init} failed: {e}"));
+                    errors.push((task, init, e));
                     return Ok(());
                 }
             };
@@ -107,9 +142,7 @@ pub fn run_nominal<P: Policy>(
     );
     bar.finish_and_clear();
     pooled?;
-    if let Some(e) = first_err {
-        return Err(e);
-    }
     outcomes.sort_by_key(|o| (o.task, o.init));
-    Ok(outcomes)
+    errors.sort_by_key(|(t, i, _)| (*t, *i));
+    Ok(NominalResults { outcomes, errors })
 }

@@ -6,7 +6,7 @@ use super::config::{ExpertConfig, Phase};
 use super::control::{angle_between, move_towards, turn_towards, yawed};
 use super::fixture::{
     aim, body_boxes, body_pose, facing, goal_sign, handle_point, joint, knob_grasp, line_yaw,
-    rotate_about, Articulation, Joint, JointGoal,
+    push_point, rotate_about, tilted, Articulation, Joint, JointGoal,
 };
 use super::geometry::Obb;
 use super::ScriptedExpert;
@@ -31,6 +31,9 @@ pub(super) struct FixtureHold {
     pub(super) stage: u8,
     /// Where the hand was when the skill was planned.
     pub(super) home: Point3<f64>,
+    /// A push, not a grasp: the closed fingers point at the handle and push the drawer shut
+    /// ([`push_shut_hold`]).
+    pub(super) push: bool,
 }
 
 /// Finger span while the fingers go in over and under a drawer's bar (1.6 cm tall): 1.3 cm of air each side,
@@ -40,6 +43,11 @@ pub(super) const FRONT_OPENING: f64 = 0.05;
 pub(super) const STANDOFF: f64 = 0.06;
 /// Past-threshold margins: metres for slides, radians for hinges.
 pub(super) const MARGIN: (f64, f64) = (0.015, 0.15);
+/// Air between the closed fingers and the handle's front when a push begins.
+pub(super) const PUSH_GAP: f64 = 0.02;
+/// Pitch of the hand pushing a drawer shut (45°: the fingertips then lead the palm's lower edge by ~1.3 cm
+/// along the push; upright the palm leads by 2 cm).
+pub(super) const PUSH_TILT: f64 = std::f64::consts::FRAC_PI_4;
 
 /// Everything one action of a fixture skill is decided from, read once at the start of the call (so every
 /// phase sees the hold, the wrist orientation and the joint as they were before this action changed them).
@@ -178,8 +186,11 @@ impl ScriptedExpert {
             .xy()
             .try_normalize(1e-6)
             .unwrap_or_else(Vector2::y);
+        let push = !s.j.hinge && s.art.goal == JointGoal::Close;
         let (point, orient, out, yaw) = if s.j.hinge {
             knob_hold(s, &boxes, c0)?
+        } else if push {
+            push_shut_hold(s, &boxes, c0)?
         } else {
             handle_hold(s, &boxes, c0)?
         };
@@ -191,6 +202,7 @@ impl ScriptedExpert {
             start: None,
             stage: 0,
             home: s.ee,
+            push,
         });
         self.goto(Phase::Approach);
         Ok(s.still(-1.0))
@@ -218,7 +230,8 @@ impl ScriptedExpert {
                 self.goto(Phase::Descend);
             }
             let wp = self.integrated(ee, wp);
-            s.act(wp, 1.0, &s.orient, s.span(FRONT_OPENING))
+            let g = if h.push { 1.0 } else { s.span(FRONT_OPENING) };
+            s.act(wp, 1.0, &s.orient, g)
         } else {
             let pre = g + Vector3::z() * cfg.approach_height;
             let wp = if ee.z < pre.z - 0.02 && (ee.xy() - pre.xy()).norm() > 0.02 {
@@ -231,7 +244,7 @@ impl ScriptedExpert {
                 self.goto(Phase::Descend);
             }
             let wp = self.integrated(ee, wp);
-            s.act(wp, 1.0, &s.orient, -1.0)
+            s.act(wp, 1.0, &s.orient, if h.push { 1.0 } else { -1.0 })
         }
     }
 
@@ -244,9 +257,19 @@ impl ScriptedExpert {
         let cfg = &s.cfg;
         let err = (s.ee - g).norm();
         if err < cfg.fine_tol || (s.settled && self.phase_steps > 5 && err < 0.015) || s.timed_out {
-            self.goto(Phase::Close);
+            if h.push {
+                // Nothing to close on: the closed fingers push from here.
+                if let Some(h) = self.fixture.as_mut() {
+                    h.start = Some((s.j.q, self.yaw, s.ee));
+                }
+                self.goto(Phase::Lift);
+            } else {
+                self.goto(Phase::Close);
+            }
         }
-        let gripper = if h.orient.is_some() {
+        let gripper = if h.push {
+            1.0
+        } else if h.orient.is_some() {
             s.span(FRONT_OPENING)
         } else {
             -1.0
@@ -289,6 +312,12 @@ impl ScriptedExpert {
             return s.still(-1.0);
         }
         let j = &s.j;
+        if h.push {
+            // Towards the cabinet along the joint at the handle's height, 5 cm ahead of the hand.
+            let ahead = -h.out * 0.05;
+            let to = Point3::new(s.ee.x + ahead.x, s.ee.y + ahead.y, g.z);
+            return s.act(to, cfg.slow, &s.orient, 1.0);
+        }
         match h.start {
             Some((q0, yaw0, p0)) if j.hinge => {
                 let dq = j.q + s.sign * 0.3 - q0;
@@ -308,6 +337,10 @@ impl ScriptedExpert {
     fn release_fixture(&mut self, s: &FixtureStep) -> Action {
         let cfg = &s.cfg;
         let at = self.pin(s.ee);
+        if s.hold.as_ref().is_some_and(|h| h.push) {
+            self.goto(Phase::Retreat);
+            return s.act(at, cfg.slow, &s.orient, 1.0);
+        }
         if (self.phase_steps >= cfg.open_steps && s.fingers_still)
             || self.phase_steps >= 2 * cfg.open_steps
         {
@@ -397,6 +430,29 @@ fn handle_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold,
     let g = handle_point(boxes, front).ok_or_else(|| no("whose body has no collision box"))?;
     let yaw = line_yaw(c0, front.xy());
     Ok((g, Some(facing(&yawed(&s.r_ref, yaw), front)), front, yaw))
+}
+
+/// Where the closed fingers stand to push a drawer shut: pointing down and into the cabinet (the hand
+/// pitched by [`PUSH_TILT`]), their tips [`PUSH_GAP`] in front of the handle (the box reaching farthest
+/// towards where the drawer opens to), at its height. Upright, the forearm meets the cabinet's top before a
+/// low drawer is in; pitched 90° as for pulling, it meets what stands behind the open drawer (libero_10's
+/// bottom drawer and wine rack, 2026-12-21). Returns the grip site's point, the orientation, the opening
+/// direction and the wrist yaw.
+fn push_shut_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, EvalError> {
+    let (j, no) = (&s.j, |why| {
+        unsupported(format!("pushing {} shut, {why}", s.art.joint))
+    });
+    let front = j.axis * goal_sign(JointGoal::Open.threshold(&s.art.category).unwrap_or(s.t));
+    if front.z.abs() > 0.3 {
+        return Err(no("whose axis is not horizontal"));
+    }
+    let front = Vector3::new(front.x, front.y, 0.0).normalize();
+    let point =
+        push_point(boxes, front, PUSH_GAP).ok_or_else(|| no("whose body has no collision box"))?;
+    // The closing axis along the front: the palm's narrow side, not its 20 cm length, leads the push.
+    let yaw = line_yaw(c0, Vector2::new(-front.y, front.x));
+    let orient = tilted(&yawed(&s.r_ref, yaw), front, PUSH_TILT);
+    Ok((point, Some(orient), front, yaw))
 }
 
 /// The expert cannot do `what`.

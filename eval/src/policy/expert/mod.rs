@@ -14,7 +14,13 @@
 //! The goal suite's fixture atoms (`Open`/`Close` of a drawer region, `TurnOn`/`TurnOff` of a stove) are
 //! [`fixture`] skills: handle or knob fin and motion direction come from the joint (`xaxis`, `xanchor`, range)
 //! and the moving body's collision boxes, the stop from LIBERO's own threshold; `In(a, drawer region)` first
-//! opens the drawer ([`scene::skills_for`]).
+//! opens the drawer ([`scene::skills_for`]); `Close` of a drawer pushes it shut with the closed fingers, the
+//! hand pitched 45° (`articulate`).
+//!
+//! The goal atoms are worked through in the order of the instruction's plan ([`order`], from
+//! `probeact_taskparse`), so `put the bowl in the bottom drawer and close it` closes the drawer last although
+//! its BDDL goal lists `Close` first. `On(a, region)` goes to the region's centre, or to the free spot nearest
+//! it when something already stands there (the second moka pot on the stove).
 //!
 //! Measured success per suite and task, libero_goal's fixture tasks included, is in `eval/README.md`.
 
@@ -24,6 +30,7 @@ pub mod control;
 pub mod fixture;
 pub mod geometry;
 pub mod grasp;
+pub mod order;
 pub mod scene;
 mod world;
 
@@ -287,7 +294,7 @@ impl ScriptedExpert {
                 scene::site(env, s)?.parent.unwrap_or_default()
             }
         };
-        let (place_xy, surface) = place_point(env, &target)?;
+        let (place_xy, surface) = place_point(env, &target, &object)?;
         let timed_out = self.phase_steps > cfg.phase_timeout;
         match self.phase {
             Phase::Plan => {
@@ -301,9 +308,14 @@ impl ScriptedExpert {
                 };
                 let hand = *self.hand.get_or_insert_with(|| hand_box(env));
                 let Some(mut g) = grasp::plan(&obj, c0, &hand, &shapes, &cfg.grasp) else {
+                    let why = if obj.shape.is_empty() {
+                        "which has no collision geometry"
+                    } else {
+                        "which fits neither between the fingers nor as a rim"
+                    };
                     return Err(EvalError::Unsupported {
                         policy: "ScriptedExpert",
-                        what: format!("grasping {object}, which has no collision geometry"),
+                        what: format!("grasping {object}, {why}"),
                     });
                 };
                 if let Some(ExpertFault::GraspOffset(off)) = &cfg.fault {

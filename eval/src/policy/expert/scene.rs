@@ -3,6 +3,7 @@
 
 use super::fixture::{Articulation, JointGoal};
 use super::geometry::Shape;
+use super::order;
 use crate::error::EvalError;
 use mujoco_rs::prelude::*;
 use nalgebra::{Matrix3, Point3, UnitQuaternion, Vector2};
@@ -58,12 +59,31 @@ fn fixture_joints(env: &Env, arg: &str) -> Option<(Vec<String>, String)> {
     Some((joints, i.category.clone()))
 }
 
-/// The skills for a task's goal atoms, in BDDL order. `In(a, site)` with a site that moves with a closed
+/// Whether the place `place` (a region site or an instance) is `fixture` or belongs to it.
+fn belongs(env: &Env, place: &str, fixture: &str) -> bool {
+    place == fixture
+        || env
+            .scene
+            .site(place)
+            .and_then(|s| s.parent.as_deref())
+            .is_some_and(|p| p == fixture)
+        || env
+            .scene
+            .site(fixture)
+            .zip(env.scene.site(place))
+            .is_some_and(|(f, p)| !f.joints.is_empty() && f.joints == p.joints)
+}
+
+/// The skills for a task's goal atoms, in the order of the instruction's plan ([`order::atom_order`]; the
+/// BDDL order where the instruction does not parse). `In(a, site)` with a site that moves with a closed
 /// drawer is preceded by opening the drawer; `Close`/`TurnOff` (every joint must pass) gives one skill per
 /// joint, `Open`/`TurnOn` (any joint) one for the first.
 pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
+    let plan = probeact_taskparse::parse(&env.problem.language).ok();
+    let order = order::atom_order(plan.as_ref(), goal, |p, f| belongs(env, p, f));
     let mut skills = Vec::new();
-    for (k, a) in goal.iter().enumerate() {
+    for k in order {
+        let Some(a) = goal.get(k) else { continue };
         if let Some(g) = JointGoal::from_predicate(&a.predicate) {
             let [arg] = a.args.as_slice() else {
                 return Err(unsupported(a));

@@ -48,10 +48,16 @@ pub(super) fn hand_box(env: &Env) -> HandBox {
     }
 }
 
-/// Where the object's origin goes (xy) and the height of the surface it is put down on.
+/// Where `object`'s origin goes (xy) and the height of the surface it is put down on. A region's centre,
+/// unless the object must stand on the region's surface (`On`, which LIBERO checks by contact with the
+/// region's parent) and something already stands there (the first of two moka pots on the stove's cook
+/// region): then the free spot of the region nearest its centre ([`free_spot`]). Into a container (`In`)
+/// it goes at the centre, on whatever is there: a basket holds two boxes stacked, and a spot off its centre
+/// brings the hand down on the basket's wall (libero_10's basket tasks, 2026-12-21).
 pub(super) fn place_point(
     env: &Env,
     target: &PlaceTarget,
+    object: &str,
 ) -> Result<(Vector2<f64>, f64), EvalError> {
     Ok(match target {
         PlaceTarget::OnInstance(n) => {
@@ -61,14 +67,89 @@ pub(super) fn place_point(
         }
         PlaceTarget::OnSite(s) | PlaceTarget::InSite(s) => {
             let site = scene::site(env, s)?;
-            let xy = site.pos.xy().coords;
-            let floor = match &site.parent {
-                Some(p) => scene::instance(env, p)?.shape.top_at(xy),
+            let parent = match &site.parent {
+                Some(p) => Some(scene::instance(env, p)?),
                 None => None,
             };
+            if matches!(target, PlaceTarget::InSite(_)) {
+                let xy = site.pos.xy().coords;
+                let floor = parent.as_ref().and_then(|t| t.shape.top_at(xy));
+                return Ok((xy, floor.unwrap_or(site.pos.z - site.size[2])));
+            }
+            let held = scene::instance(env, object)?;
+            let placed: Vec<scene::InstanceState> = env
+                .scene
+                .objects
+                .iter()
+                .filter(|i| i.name != object && Some(&i.name) != site.parent.as_ref())
+                .map(|i| scene::instance(env, &i.name))
+                .collect::<Result<_, _>>()?;
+            let shapes: Vec<&Shape> = placed.iter().map(|i| &i.shape).collect();
+            let axes = [
+                site.rot.column(0).xy().into_owned(),
+                site.rot.column(1).xy().into_owned(),
+            ];
+            let xy = free_spot(
+                site.pos.xy().coords,
+                axes,
+                [site.size[0], site.size[1]],
+                &shapes,
+                0.5 * footprint(&held) + 0.01,
+                |p| parent.as_ref().is_none_or(|t| t.shape.top_at(p).is_some()),
+            );
+            let floor = parent.as_ref().and_then(|t| t.shape.top_at(xy));
             (xy, floor.unwrap_or(site.pos.z - site.size[2]))
         }
     })
+}
+
+/// Horizontal room around `xy`: the least distance to any of `shapes`' boxes, measured at each box's own
+/// height (infinite without boxes).
+pub(super) fn room_at(shapes: &[&Shape], xy: Vector2<f64>) -> f64 {
+    shapes
+        .iter()
+        .flat_map(|s| s.boxes.iter())
+        .map(|b| b.distance(&Point3::new(xy.x, xy.y, b.center.z)))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// A spot of the region centred at `center` (half sizes `half` along the horizontal axes `axes`) with `need`
+/// of room from `shapes` and over the surface (`on_surface`): the centre if it has the room, else the
+/// grid point (quarter steps, within ¾ of the half sizes) with the room nearest the centre, else the grid
+/// point with the most room.
+pub(super) fn free_spot(
+    center: Vector2<f64>,
+    axes: [Vector2<f64>; 2],
+    half: [f64; 2],
+    shapes: &[&Shape],
+    need: f64,
+    on_surface: impl Fn(Vector2<f64>) -> bool,
+) -> Vector2<f64> {
+    if room_at(shapes, center) >= need {
+        return center;
+    }
+    const F: [f64; 7] = [-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75];
+    let mut best: Option<(bool, f64, Vector2<f64>)> = None;
+    for fx in F {
+        for fy in F {
+            let p = center + axes[0] * (fx * half[0]) + axes[1] * (fy * half[1]);
+            if !on_surface(p) {
+                continue;
+            }
+            let room = room_at(shapes, p);
+            let fits = room >= need;
+            // Fitting spots by nearness to the centre, the others by room.
+            let key = if fits { -(p - center).norm() } else { room };
+            let better = match &best {
+                None => true,
+                Some((bf, bk, _)) => (fits && !bf) || (fits == *bf && key > *bk),
+            };
+            if better {
+                best = Some((fits, key, p));
+            }
+        }
+    }
+    best.map_or(center, |(_, _, p)| p)
 }
 
 /// The object's larger horizontal extent.
@@ -104,4 +185,55 @@ pub(super) fn corridor_top(
         }
     }
     top
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::super::geometry::Obb;
+    use super::*;
+
+    fn block(x: f64, y: f64, half: f64) -> Shape {
+        Shape {
+            boxes: vec![Obb {
+                center: Point3::new(x, y, 0.05),
+                rot: Matrix3::identity(),
+                half: Vector3::new(half, half, 0.05),
+            }],
+        }
+    }
+
+    const AXES: [Vector2<f64>; 2] = [Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0)];
+
+    #[test]
+    fn an_empty_region_is_used_at_its_centre() {
+        let far = block(1.0, 1.0, 0.03);
+        let c = Vector2::new(0.1, -0.2);
+        assert_eq!(free_spot(c, AXES, [0.1, 0.1], &[&far], 0.05, |_| true), c);
+        assert_eq!(free_spot(c, AXES, [0.1, 0.1], &[], 0.05, |_| true), c);
+    }
+
+    #[test]
+    fn a_taken_centre_gives_the_nearest_free_spot() {
+        // A 6 cm pot at the centre of a 20 × 10 cm region; the next one needs 4.4 cm of room.
+        let pot = block(0.0, 0.0, 0.03);
+        let p = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&pot], 0.044, |_| {
+            true
+        });
+        assert!(room_at(&[&pot], p) >= 0.044, "{p}");
+        // Along the long side, as near the centre as the quarter grid allows (0.075 m off).
+        assert!((p.x.abs() - 0.075).abs() < 1e-9 && p.y.abs() < 1e-9, "{p}");
+        // Only the +x half is over the surface.
+        let q = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&pot], 0.044, |p| {
+            p.x > 0.0
+        });
+        assert!((q - Vector2::new(0.075, 0.0)).norm() < 1e-9, "{q}");
+        // Nowhere fits: the spot with the most room (the −x edge, 2.5 cm from the block).
+        let big = block(0.02, 0.0, 0.07);
+        let r = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&big], 0.044, |_| {
+            true
+        });
+        assert!((r.x + 0.075).abs() < 1e-9, "{r}");
+        assert!((room_at(&[&big], r) - 0.025).abs() < 1e-9, "{r}");
+    }
 }
