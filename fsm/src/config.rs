@@ -116,10 +116,11 @@ pub struct FsmConfig {
     /// from where it was when the fingers stopped closing, not from its lowest point since they began: while
     /// the width still falls by more than `q_stable_tol / 4` (0.5 mm, the wobble of a blocked gripper) per
     /// frame, the reference follows the hand. A hand that rises while its fingers are still closing is not yet
-    /// lifting anything, and in the chain issue's positive control (run c, oracle perception) such a rise of
-    /// 2.5–3 cm made 8 of the ProbeAct arm's 9 false soft reports: the rescue grasps the push-back then cost
-    /// (regression test `regression_rise_while_closing`). Default **false** (the lowest point since closing
-    /// began) until the tuning split says otherwise.
+    /// lifting anything. In the chain issue's positive control (run c, oracle perception), 8 of the ProbeAct
+    /// arm's 9 false soft reports were rescue grasps; in the four false reports traced (episodes 4, 82, 118 and
+    /// 127) the hand rose 2.5–2.8 cm while the fingers were still closing (regression test
+    /// `regression_rise_while_closing`). Default **false** (the lowest point since closing began): on the same
+    /// control it also removed most true soft reports and rescued 4 fewer (run k).
     pub lift_from_closed: bool,
 }
 
