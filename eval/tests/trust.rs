@@ -350,6 +350,58 @@ fn merge(m: &Path, out: &Path, files: &[&Path], extra: &[&str]) -> Output {
     run(c)
 }
 
+/// `--skip-done`: a second file of a run split over machines holds exactly what the first did not finish, the
+/// two merge (`--mixed-renderers`, as a GPU and a CPU half would) into the records of the whole run, and a file
+/// of another run is refused before anything runs, leaving no results file.
+#[test]
+fn skip_done_runs_only_what_another_file_of_the_run_did_not_finish() {
+    let d = dir("skip-done");
+    let m = manifest(&d);
+    let args = ["--max-steps", "5", "--arms", "baseline"];
+    let whole = d.join("whole.jsonl");
+    let o = run(eval(&m, &whole, &args));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let first = d.join("first.jsonl");
+    let o = run(eval(&m, &first, &[&args[..], &["--limit", "4"]].concat()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    let second = d.join("second.jsonl");
+    let skip = ["--skip-done", first.to_str().unwrap()];
+    let o = run(eval(&m, &second, &[&args[..], &skip[..]].concat()));
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("skipping 4"), "{}", stderr(&o));
+    let (f, s, w) = (records(&first), records(&second), records(&whole));
+    assert_eq!((f.len(), s.len(), w.len()), (4, 6, 10));
+    assert!(
+        f.iter().all(|r| s.iter().all(|x| x.key() != r.key())),
+        "no episode ran twice"
+    );
+    let merged = d.join("merged.jsonl");
+    let o = merge(
+        &m,
+        &merged,
+        &[&first, &second],
+        &["--arms", "baseline", "--mixed-renderers"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(records(&merged), w, "the two halves are the whole run");
+    let third = d.join("third.jsonl");
+    let o = run(eval(
+        &m,
+        &third,
+        &[&["--max-steps", "6", "--arms", "baseline"][..], &skip[..]].concat(),
+    ));
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("another run") && stderr(&o).contains("max_steps"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(
+        !third.exists(),
+        "a refused --skip-done leaves no results file"
+    );
+}
+
 /// Rewrites every line of a results file through `f` (line 0 is the header).
 fn edit(p: &Path, f: impl Fn(usize, &mut serde_json::Value)) {
     let text: String = std::fs::read_to_string(p)

@@ -282,6 +282,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         arms: vec!["baseline".into(), "probeact".into()],
         jobs: args.jobs,
         out: results.clone(),
+        skip_done: Vec::new(),
         shard: None,
         shard_count: None,
         limit: None,

@@ -14,7 +14,8 @@ use probeact_probe::{FixedProbe, Probe, TrainedProbe};
 use probeact_sim_libero::perturb::{Episode, Manifest};
 use probeact_sim_libero::{CameraConfig, DataPaths, Env, EnvConfig, Preset};
 
-use crate::benchmark::header::{self, PolicyPrint, ProtocolPrint};
+use crate::benchmark::header::{self, PolicyPrint, ProtocolPrint, RENDERER_FIELD};
+use crate::benchmark::jsonl;
 use crate::benchmark::liberoplus::LiberoPlusRuns;
 use crate::benchmark::{
     run_arm_observed, run_pool, trace::Trace, Arm, EpisodeRecord, EpisodeSpec, Fingerprint,
@@ -137,6 +138,12 @@ pub struct EvalArgs {
     /// Results file (JSONL); an existing one is resumed.
     #[arg(long)]
     pub out: PathBuf,
+    /// Results files of this same run made elsewhere, e.g. on another machine with another renderer: the
+    /// episodes they finished (without an error) are not run here, so a run split over machines goes on where
+    /// another stopped; `merge --mixed-renderers` then joins the files. Each must be of this manifest, policy,
+    /// probe, config, protocol and arms (only the renderer may differ), else nothing runs.
+    #[arg(long, num_args = 1..)]
+    pub skip_done: Vec<PathBuf>,
     /// Run shard i of N of the manifest (`i/N`, 0-based).
     #[arg(long)]
     pub shard: Option<Shard>,
@@ -282,6 +289,50 @@ fn checked_files(
         _ => None,
     };
     Ok((weights, probe))
+}
+
+/// The (episode, arm) pairs that the `--skip-done` files finished without an error.
+///
+/// # Errors
+/// A file that cannot be read, has no header, or is of another run than `header` (a difference other than
+/// the renderer), or whose records do not belong to `manifest`.
+fn done_elsewhere(
+    files: &[PathBuf],
+    header: &ResultsHeader,
+    manifest: &Manifest,
+) -> Result<BTreeSet<(usize, Arm)>, EvalError> {
+    let mut done = BTreeSet::new();
+    for p in files {
+        let file = jsonl::read::<EpisodeRecord>(p)?;
+        let Some(h) = &file.header else {
+            return Err(EvalError::Config {
+                field: "--skip-done".into(),
+                reason: format!(
+                    "{} has no results header, so nothing shows it is a result of this run; nothing was run",
+                    p.display()
+                ),
+            });
+        };
+        let fields = h.fingerprint.diff(&header.fingerprint, &[RENDERER_FIELD]);
+        if !fields.is_empty() {
+            return Err(EvalError::Config {
+                field: "--skip-done".into(),
+                reason: format!(
+                    "{} is a result of another run ({}); nothing was run",
+                    p.display(),
+                    fields.join("; ")
+                ),
+            });
+        }
+        check_records(&file.records, manifest, p)?;
+        done.extend(
+            file.records
+                .iter()
+                .filter(|r| r.error.is_none())
+                .map(EpisodeRecord::key),
+        );
+    }
+    Ok(done)
 }
 
 /// The fingerprint of this invocation's run (see [`crate::benchmark::header`]).
@@ -549,6 +600,8 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         output::check_writable_dir(dir)?;
     }
+    // Before the results file is opened: a refused --skip-done file leaves nothing new.
+    let elsewhere = done_elsewhere(&args.skip_done, &header, &manifest)?;
     let opened = Results::open_run(&args.out, &header, |r: &EpisodeRecord| r.error.is_none())?;
     let (mut results, old) = (opened.results, opened.records);
     check_records(&old, &manifest, &args.out)?;
@@ -574,7 +627,19 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
             header.code
         );
     }
-    let done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
+    let mut done: BTreeSet<(usize, Arm)> = old.iter().map(EpisodeRecord::key).collect();
+    if !args.skip_done.is_empty() {
+        eprintln!(
+            "skipping {} (episode, arm) pairs finished in {}",
+            elsewhere.len(),
+            args.skip_done
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    done.extend(elsewhere);
     let todo = jobs(&manifest, &arms, shard, args.limit, &done);
     let paths = DataPaths::from_env();
     crate::interrupt::install()?;

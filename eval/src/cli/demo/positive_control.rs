@@ -96,6 +96,7 @@ pub fn run(out: &Path, n: usize, jobs: usize) -> Result<String, EvalError> {
         arms: vec!["baseline".into(), "probeact".into()],
         jobs,
         out: results.clone(),
+        skip_done: Vec::new(),
         shard: None,
         shard_count: None,
         limit: None,
