@@ -295,7 +295,12 @@ pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        if !matches!(words[i], "get" | "keep" | "have" | "leave") {
+        // `set the door closed`, `move its panel shut`: a placing verb whose clause ends in a state, with no
+        // place named before it, reaches the state the same way.
+        let placing = crate::lexicon::verb_kind(words[i])
+            == Some(crate::lexicon::VerbKind::Fixed(Action::Transfer))
+            && (i == 0 || command_at(&words, i));
+        if !matches!(words[i], "get" | "keep" | "have" | "leave") && !placing {
             i += 1;
             continue;
         }
@@ -318,7 +323,12 @@ pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
             (k + len == last
                 && words[i + 1..k]
                     .iter()
-                    .any(|w| !is_possessive_or_determiner(w)))
+                    .any(|w| !is_possessive_or_determiner(w))
+                && (!placing
+                    || (i + 1..k).all(|j| {
+                        prep_at(&words[j..]).is_none()
+                            && !matches!(words[j], "and" | "then" | "there")
+                    })))
             .then_some((k, len, action))
         });
         let Some((k, len, action)) = found else {
@@ -490,6 +500,8 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
             || (p == "you"
                 && !i.checked_sub(2).is_some_and(|j| {
                     matches!(words[j], "could" | "can" | "would" | "will" | "please")
+                        // `why dont you turn on the stove`: a suggestion, asked like a request.
+                        || (words[j] == "dont" && j > 0 && words[j - 1] == "why")
                 }))
     });
     let unasserted = prev.is_some_and(|p| is_copula(p) || matches!(p, "was" | "were" | "been"))
@@ -504,8 +516,17 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         && !words
             .get(i + 1)
             .is_some_and(|n| is_possessive_or_determiner(n));
+    // `out of place`, `in position`: a bare verb right after a preposition is its noun.
+    let after_prep = !words[i].ends_with("ing")
+        && prev.is_some_and(|p| {
+            p == "of"
+                || (!matches!(p, "to" | "by" | "then")
+                    && prep_at(&[p]).is_some()
+                    && verb_at(&[p]).is_none())
+        });
     verb_at(&words[i..]).is_some()
         && !noun_use
+        && !after_prep
         && !get_state
         && !take_care
         && !stated
@@ -681,7 +702,10 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
         is_copula(words[i])
             || is_belonging(words[i])
             || is_containing(&words, i)
-            || (matches!(words[i], "need" | "want" | "like" | "have") && i + 1 < words.len())
+            // `the soup and the box need to go in the basket`: `need to` before a verb is a modal, not a wish.
+            || (matches!(words[i], "need" | "want" | "like" | "have")
+                && i + 1 < words.len()
+                && !(words[i] == "need" && words[i + 1] == "to" && !command_at(&words, i + 2)))
     })?;
     if first_command.is_some_and(|c| c < pivot) {
         return None;
@@ -710,7 +734,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
             .find(|&j| {
                 matches!(
                     words[j],
-                    "sure" | "ensure" | "that" | "verify" | "confirm" | "check" | "see"
+                    "sure" | "certain" | "ensure" | "that" | "verify" | "confirm" | "check" | "see"
                 )
             })
             .map_or(0, |j| j + 1)
@@ -911,6 +935,10 @@ pub(crate) fn is_leadin(word: &str) -> bool {
                 | "you"
                 | "can"
                 | "could"
+                // `be certain to close`, `ensure to secure its door`, `then proceed to push …`.
+                | "certain"
+                | "ensure"
+                | "proceed"
         )
 }
 

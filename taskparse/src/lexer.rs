@@ -154,7 +154,8 @@ fn canonical_direction(word: &str) -> Option<&'static str> {
 /// - direction variants after a determiner (`the rear section` → `the back section`, [`canonical_direction`]);
 /// - `along with`, `as well as` → `and`: coordination;
 /// - `(to|on|at) its right [side]` → `to the right of it`: the possessive of a direction is its landmark;
-/// - `right` before a spatial preposition (`right on the plate`, `right beside it`) intensifies and goes.
+/// - `right` before a spatial preposition (`right on the plate`, `right beside it`) intensifies and goes;
+/// - `(to|in|into) [a|the] (closed|open|…) (position|state)` → the state word: a state named as a place.
 fn canonical_phrases(tokens: Vec<String>) -> Vec<String> {
     let mut out: Vec<String> = Vec::with_capacity(tokens.len());
     let mut i = 0;
@@ -182,6 +183,19 @@ fn canonical_phrases(tokens: Vec<String>) -> Vec<String> {
             let side = usize::from(tokens.get(i + 3).is_some_and(|w| w == "side"));
             out.extend(["to", "the", dir.unwrap_or_default(), "of", "it"].map(String::from));
             i += 3 + side;
+            continue;
+        }
+        // `to a closed position`, `in the open state`: a state named as a place is the state itself (`push the
+        // compartment to a closed position` → `push the compartment closed`).
+        let det = usize::from(next.is_some_and(crate::lexicon::is_article));
+        let state = tokens.get(i + 1 + det).map(String::as_str);
+        let noun = tokens.get(i + 2 + det).map(String::as_str);
+        if matches!(t, "to" | "in" | "into")
+            && state.is_some_and(|w| matches!(w, "closed" | "shut" | "open" | "opened" | "sealed"))
+            && matches!(noun, Some("position" | "state"))
+        {
+            out.push(state.unwrap_or_default().to_string());
+            i += 3 + det;
             continue;
         }
         // `right now`, `right away`: the intensifier goes with its adverb's filler.

@@ -40,6 +40,9 @@ pub(crate) struct Discourse {
     entities: Vec<Entity>,
     /// Picked up by an earlier clause and not yet placed.
     pending: Vec<String>,
+    /// When `pending` came from a placing verb with nowhere to go (`move the bowl from the stove and set it on
+    /// the plate`): the error to report if no later clause places it.
+    unplaced: Option<ParseError>,
     /// The objects of the previous clause.
     last_objects: Vec<String>,
     /// The target of the previous clause's last step, when it was set on something (the base of a stack).
@@ -91,6 +94,7 @@ impl Discourse {
         Discourse {
             entities: Vec::new(),
             pending: Vec::new(),
+            unplaced: None,
             last_objects: Vec::new(),
             stack_base: None,
             steps: Vec::new(),
@@ -135,10 +139,19 @@ impl Discourse {
     }
 
     fn flush_pending(&mut self) -> Result<(), ParseError> {
+        if let Some(e) = self.unplaced.take() {
+            return Err(e);
+        }
         for object in std::mem::take(&mut self.pending) {
             self.push(Step::Pick { object })?;
         }
         Ok(())
+    }
+
+    /// What is held, for a placing clause to place.
+    fn take_pending(&mut self) -> Vec<String> {
+        self.unplaced = None;
+        std::mem::take(&mut self.pending)
     }
 
     fn mention(&mut self, text: &str, role: Role) {
@@ -268,17 +281,15 @@ impl Discourse {
                 }
                 vec![text; *count]
             }
-            Head::It if placing && !self.pending.is_empty() => std::mem::take(&mut self.pending),
+            Head::It if placing && !self.pending.is_empty() => self.take_pending(),
             Head::It => vec![self.it_object(c.action, c.index)?],
-            Head::Them if placing && !self.pending.is_empty() => std::mem::take(&mut self.pending),
+            Head::Them if placing && !self.pending.is_empty() => self.take_pending(),
             Head::Them if self.last_objects.len() > 1 => self.last_objects.clone(),
             Head::Them if placing && self.stack_base.is_some() => {
                 self.stack_base.clone().into_iter().collect()
             }
             Head::Them => vec![self.it_object(c.action, c.index)?],
-            Head::Elided if placing && !self.pending.is_empty() => {
-                std::mem::take(&mut self.pending)
-            }
+            Head::Elided if placing && !self.pending.is_empty() => self.take_pending(),
             // `… so open it and put inside`: an object left out of a placing verb is the thing last moved or
             // talked about, as `it` would be.
             Head::Elided if placing && self.recent(&[Role::Moved], &[]).is_some() => {
@@ -377,6 +388,17 @@ impl Discourse {
                     }
                     (Action::Acquire, None) if !any_target => {
                         self.pending.push(object.clone());
+                        continue;
+                    }
+                    // `move the bowl from the stove and set it on the plate`: a placing verb with nowhere to go
+                    // holds its object like a pick, for a later `place it …` to place; with none, the error.
+                    (Action::Transfer, None) if !any_target => {
+                        self.pending.push(object.clone());
+                        self.unplaced.get_or_insert(ParseError::MissingTarget {
+                            clause: c.index,
+                            verb: c.verb.clone(),
+                            object: object.clone(),
+                        });
                         continue;
                     }
                     (Action::Transfer | Action::Push | Action::Acquire, None) => {

@@ -620,3 +620,6 @@ fn a_relative_clause_qualifies_and_a_source_keeps_its_place() {
         [pp("black bowl from stove", "plate", Relation::On)]
     );
 }
+
+/// The fourth pass over LIBERO-plus's rewordings (2026-12-21): one test per rule.
+mod fourth_pass;

@@ -42,7 +42,7 @@ const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.97),
     ("libero_object", 0.99),
     ("libero_goal", 0.94),
-    ("libero_10", 0.89),
+    ("libero_10", 0.91),
 ];
 const FLOOR_ALL: f64 = 0.95;
 

@@ -1,0 +1,147 @@
+//! Rules of the fourth pass (2026-12-21), each on the construction it reads and on a near miss it must leave
+//! alone.
+
+use crate::{parse, ParseError, Relation, Step};
+
+fn pp(object: &str, target: &str, relation: Relation) -> Step {
+    Step::PickPlace {
+        object: object.into(),
+        target: target.into(),
+        relation,
+    }
+}
+
+fn steps(instruction: &str) -> Vec<Step> {
+    match parse(instruction) {
+        Ok(plan) => plan.steps,
+        Err(e) => panic!("{instruction:?}: {e}"),
+    }
+}
+
+fn close(object: &str) -> Step {
+    Step::Close {
+        object: object.into(),
+    }
+}
+
+#[test]
+fn a_placing_verb_with_nowhere_to_go_is_held_for_the_next_placement() {
+    assert_eq!(
+        steps("move the black bowl from the stove and set it on the plate"),
+        [pp("black bowl from stove", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("move the bowl then place it in the basket"),
+        [pp("bowl", "basket", Relation::In)]
+    );
+    // With no later placement the verb still lacks its target, whatever follows.
+    for text in ["move the bowl", "move the bowl and open the drawer"] {
+        assert!(
+            matches!(parse(text), Err(ParseError::MissingTarget { .. })),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn a_verb_right_after_a_preposition_is_a_noun() {
+    assert_eq!(
+        steps("the ketchup is out of place pick it up and put it in the basket"),
+        [pp("ketchup", "basket", Relation::In)]
+    );
+    // `to` and `by` still introduce verbs.
+    assert_eq!(
+        steps("remember to put the bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn why_dont_you_asks() {
+    assert_eq!(
+        steps("why dont you turn on the stove"),
+        [Step::TurnOn {
+            object: "stove".into()
+        }]
+    );
+    // After a subject the verb still states: `we turn on the stove` asks nothing.
+    assert!(parse("we turn on the stove").is_err());
+}
+
+#[test]
+fn lead_ins_of_certainty_and_sequence() {
+    assert_eq!(
+        steps("put the bowl in the drawer and be certain to close the drawer"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+    assert_eq!(
+        steps("put the bowl in the drawer and make certain its closed"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+    assert_eq!(
+        steps("put the mug in the microwave and ensure to secure its door"),
+        [pp("mug", "microwave", Relation::In), close("its door")]
+    );
+    assert_eq!(
+        steps("put the bowl in the drawer then proceed to push the drawer shut"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+}
+
+#[test]
+fn a_state_named_as_a_place_is_the_state() {
+    assert_eq!(
+        steps("put the bowl in the drawer then push the drawer to a closed position"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+    assert_eq!(
+        steps("put the mug in the microwave and set the door in a closed position"),
+        [
+            pp("mug", "microwave", Relation::In),
+            close("door of microwave")
+        ]
+    );
+    assert_eq!(
+        steps("move its panel to a shut position"),
+        [close("its panel")]
+    );
+    assert_eq!(
+        steps("open the drawer and pull the door into the open position"),
+        [
+            Step::Open {
+                object: "drawer".into()
+            },
+            Step::Open {
+                object: "door of drawer".into()
+            }
+        ]
+    );
+    // A place after the state word keeps the placement: `closed` qualifies nothing here.
+    assert_eq!(
+        steps("put the bowl in the closed drawer"),
+        [pp("bowl", "closed drawer", Relation::In)]
+    );
+    // `position` not after a state is a noun of the place.
+    assert_eq!(
+        steps("move the bowl to a new position"),
+        [pp("bowl", "new position", Relation::To)]
+    );
+}
+
+#[test]
+fn need_to_before_a_verb_is_a_modal() {
+    assert_eq!(
+        steps("the soup and the butter need to go in the basket"),
+        [
+            pp("soup", "basket", Relation::In),
+            pp("butter", "basket", Relation::In)
+        ]
+    );
+    // `I need the stove turned on` is still a wish.
+    assert_eq!(
+        steps("I need the stove turned on"),
+        [Step::TurnOn {
+            object: "stove".into()
+        }]
+    );
+}

@@ -1,0 +1,113 @@
+//! One named test per bug fixed, on the LIBERO-plus wording that showed it (`_language_` file named in each).
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use probeact_taskparse::{parse, Relation, Step};
+
+fn steps(instruction: &str) -> Vec<Step> {
+    match parse(instruction) {
+        Ok(plan) => plan.steps,
+        Err(e) => panic!("{instruction:?}: {e}"),
+    }
+}
+
+fn pp(object: &str, target: &str, relation: Relation) -> Step {
+    Step::PickPlace {
+        object: object.into(),
+        target: target.into(),
+        relation,
+    }
+}
+
+fn close(object: &str) -> Step {
+    Step::Close {
+        object: object.into(),
+    }
+}
+
+/// libero_spatial `…_language_4`: `move X from the stove` had no target, so `set it on the plate` was never
+/// reached.
+#[test]
+fn regression_move_without_target_then_set_it_on_the_plate() {
+    assert_eq!(
+        steps("Could you move the black bowl from the stove and set it on the plate for me please"),
+        [pp("black bowl from stove", "plate", Relation::On)]
+    );
+}
+
+/// libero_spatial `…_language_36`: the same, with a comment sentence between the move and the placement.
+#[test]
+fn regression_move_then_comment_then_place_it() {
+    assert_eq!(
+        steps("Before we start cooking could you move the black bowl Its next to the ramekin place it on the plate"),
+        [pp("black bowl", "plate", Relation::On)]
+    );
+}
+
+/// libero_object `…_language_21`: `out of place` read `place` as a command.
+#[test]
+fn regression_out_of_place_is_no_command() {
+    assert_eq!(
+        steps(
+            "I noticed the ketchup is out of place would you pick it up and put it in the basket"
+        ),
+        [pp("ketchup", "basket", Relation::In)]
+    );
+}
+
+/// libero_10 `…_language_28`: `why dont you turn on the stove` read the turn-on as a prohibition.
+#[test]
+fn regression_why_dont_you_is_a_request() {
+    let s = steps("The kitchens a bit cold why dont you turn on the stove and put the moka pot on it to warm things up");
+    assert_eq!(
+        s[0],
+        Step::TurnOn {
+            object: "stove".into()
+        }
+    );
+    assert_eq!(s.len(), 2);
+}
+
+/// libero_10 `…_language_22`, `…_48`, `…_50`, `…_47`: `make certain`, `be certain to`, `ensure to`, `proceed
+/// to` were not read as lead-ins, so their command was lost or merged into the placement.
+#[test]
+fn regression_certainty_lead_ins() {
+    assert_eq!(
+        steps("Before we finish cleaning dont forget to put the black bowl in the bottom drawer of the cabinet and make certain its closed"),
+        [
+            pp("black bowl", "bottom drawer of cabinet", Relation::In),
+            close("bottom drawer of cabinet")
+        ]
+    );
+    assert_eq!(
+        steps("For safety reasons place the black bowl in the bottom drawer of the cabinet and be certain to close the drawer completely")
+            .len(),
+        2
+    );
+    let s = steps("Place the beverage container thats colored yellow and white inside the appliance used for heating food quickly and ensure to secure its door");
+    assert_eq!(s.len(), 2);
+    assert!(matches!(s[1], Step::Close { .. }));
+}
+
+/// libero_10 `…_language_38`, `…_47`, `…_26`: `to a shut position`, `in a closed position` were read as
+/// placements of the panel or door.
+#[test]
+fn regression_closed_position_is_a_closing() {
+    let s = steps("insert the darkcolored dish used for serving or mixing meals into the lowest sliding storage compartment on the support piece for storing kitchen items then move its panel to a shut position");
+    assert_eq!(s.len(), 2);
+    assert_eq!(s[1], close("its panel"));
+    let s = steps("Place the cup with a dualcolor design of yellow and white inside the electrical cooking appliance used for heating and set the door in a closed position");
+    assert_eq!(s.len(), 2);
+    assert!(matches!(&s[1], Step::Close { object } if object.starts_with("door")));
+}
+
+/// libero_10 `…_language_14`, `…_22`: `need to go` read `need` as a wish, with `go` its object.
+#[test]
+fn regression_need_to_go_is_a_modal() {
+    assert_eq!(
+        steps("The alphabet soup and cream cheese box need to go in the basket please take care of that"),
+        [
+            pp("alphabet soup", "basket", Relation::In),
+            pp("cream cheese box", "basket", Relation::In)
+        ]
+    );
+}
