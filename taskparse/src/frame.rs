@@ -39,7 +39,7 @@ pub(crate) struct Sentence {
 /// Applies the four rules to every sentence of `tokens`.
 pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
     let mut out = Vec::new();
-    let tokens = there_as_place(tokens);
+    let tokens = there_as_place(pro_verb_placement(tokens));
     for sentence in tokens.split(|t| t == STOP) {
         let raw = strs(sentence);
         let asks = (0..raw.len()).any(|i| command_at(&raw, i) || opens_goal(&raw, i));
@@ -391,27 +391,8 @@ pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        if let Some(p) = prep_at(&words[i..]).filter(|p| matches!(p.kind, PrepKind::Rel(_))) {
-            // The phrase: the preposition, then determiners and words up to what cannot be in a noun phrase.
-            let mut j = i + p.len;
-            while j < words.len()
-                && !(words[j] == COMMA
-                    || words[j] == STOP
-                    || crate::lexicon::is_conjunction(words[j])
-                    || is_filler(words[j])
-                    || is_subordinator(words[j])
-                    || matches!(
-                        words[j],
-                        "it" | "them" | "there" | "not" | "could" | "would"
-                    )
-                    || prep_at(&words[j..]).is_some()
-                    || command_at(&words, j))
-            {
-                j += 1;
-            }
-            if j > i + p.len && !p.elided {
-                last_place = Some(tokens[i..j].to_vec());
-            }
+        if let Some(j) = place_end(&words, i) {
+            last_place = Some(tokens[i..j].to_vec());
         }
         let existential = matches!(words.get(i + 1), Some(&("is" | "are" | "was")));
         if words[i] == "there" && !existential {
@@ -425,6 +406,91 @@ pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
         i += 1;
     }
     out
+}
+
+/// Where the spatial phrase starting at `words[i]` ends: the preposition, then determiners and words up to what
+/// cannot be in a noun phrase; `None` when none starts there or it names no landmark.
+fn place_end(words: &[&str], i: usize) -> Option<usize> {
+    let p = prep_at(&words[i..]).filter(|p| matches!(p.kind, PrepKind::Rel(_)) && !p.elided)?;
+    let mut j = i + p.len;
+    while j < words.len()
+        && !(words[j] == COMMA
+            || words[j] == STOP
+            || crate::lexicon::is_conjunction(words[j])
+            || is_filler(words[j])
+            || is_subordinator(words[j])
+            || matches!(
+                words[j],
+                "it" | "them" | "there" | "not" | "could" | "would" | "today" | "please"
+            )
+            || prep_at(&words[j..]).is_some()
+            || command_at(words, j))
+    {
+        j += 1;
+    }
+    (j > i + p.len).then_some(j)
+}
+
+/// `We place bowls on plates. Please do this with the black bowl`, `… requires bowls on plates. Move the black
+/// bowl accordingly` → `put the black bowl on plate`, `move the black bowl on plate`: a pro-verb (`do this with
+/// X`, `implement that with X`) or `accordingly` repeats the placement last stated, with its landmark in the
+/// singular since one thing is placed. Phrases of X's own qualify it (marked as a relative, `which`), and a
+/// clause with a subject of its own after X (`you see nearby`) goes.
+pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
+    let mut last_place: Option<Vec<String>> = None;
+    let mut i = 0;
+    while i < tokens.len() {
+        let words = strs(&tokens);
+        if let Some(j) = place_end(&words, i) {
+            last_place = Some(tokens[i..j].to_vec());
+        }
+        let pro = match &words[i..] {
+            // (`that with` is `which with` after the lexer's relative rule.)
+            ["do" | "implement" | "apply" | "repeat", "this" | "that" | "which", "with", ..] => 3,
+            ["do", "the", "same", "with", ..] => 4,
+            _ => 0,
+        };
+        let accordingly = words[i] == "accordingly" && i > 1;
+        let Some(place) = last_place.clone().filter(|_| pro > 0 || accordingly) else {
+            i += 1;
+            continue;
+        };
+        let mut place = place;
+        if let Some(head) = place.last_mut() {
+            *head = crate::lexicon::singular(head);
+        }
+        if accordingly {
+            let n = place.len();
+            tokens.splice(i..i + 1, place);
+            i += n;
+            continue;
+        }
+        // The object: to the end of its clause, or to a subject of its own.
+        let end = (i + pro..words.len())
+            .find(|&j| {
+                matches!(words[j], COMMA | STOP | "and" | "then" | "you" | "we" | "i")
+                    || is_subordinator(words[j])
+            })
+            .unwrap_or(words.len());
+        let clause_end = (end..words.len())
+            .find(|&j| matches!(words[j], COMMA | STOP | "and" | "then"))
+            .unwrap_or(words.len());
+        let mut object: Vec<String> = Vec::new();
+        for (k, w) in tokens[i + pro..end].iter().enumerate() {
+            let at = i + pro + k;
+            if k > 0 && prep_at(&words[at..]).is_some() && !object.iter().any(|o| o == "which") {
+                object.push("which".to_string());
+            }
+            object.push(w.clone());
+        }
+        let mut replacement = vec!["put".to_string()];
+        replacement.extend(object);
+        let n = replacement.len() + place.len();
+        replacement.extend(place);
+        tokens.splice(i..clause_end, replacement);
+        i += n;
+    }
+    tokens
 }
 
 fn strs(tokens: &[String]) -> Vec<&str> {
@@ -493,6 +559,22 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                     && !is_possessive_or_determiner(n)
                     && verb_at(&[n]).is_none())
         });
+    // `in Japanese table setting style`: a gerund between two nouns is part of their compound, with or without
+    // a determiner before it.
+    let open_class = |w: &str| {
+        !is_closed_class(w)
+            && !is_possessive_or_determiner(w)
+            && !is_copula(w)
+            && crate::lexicon::quantifier(w).is_none()
+            && !crate::lexicon::is_empty_particle(w)
+            && verb_at(&[w]).is_none()
+            && !matches!(
+                w,
+                "mind" | "start" | "begin" | "keep" | "us" | "me" | "please"
+            )
+    };
+    let gerund_compound =
+        gerund && prev.is_some_and(open_class) && words.get(i + 1).is_some_and(|n| open_class(n));
     // `when you get a chance`, `we place bowls on plates`: a verb with a subject states, it does not command;
     // `could you put …` asks, and is one. `is set`, `dont set it anywhere`: a participle, a prohibition.
     let stated = prev.is_some_and(|p| {
@@ -533,6 +615,7 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         && !unasserted
         && !complement
         && !compound_head
+        && !gerund_compound
         && prev.is_none_or(|p| !is_possessive_or_determiner(p))
 }
 

@@ -200,6 +200,7 @@ pub(crate) fn parse_clause(
         clause: index,
         kind,
         in_modifier: false,
+        in_landmark: false,
     };
     let mut particle: Option<Action> = None;
     if let Some(a) = cur.peek().and_then(|w| particle_action(kind, w)) {

@@ -425,7 +425,12 @@ pub(crate) fn quantifier(word: &str) -> Option<Quantifier> {
 }
 
 const COLOURS: &str =
-    "black white yellow red green blue orange brown pink purple grey gray silver gold golden beige";
+    "black white yellow red green blue orange brown pink purple grey gray silver gold golden beige pale";
+
+/// Endings of made-up colour adjectives (`sunshine shaded`, `darkcolored`, `bicolor`, `two toned`).
+const COLOUR_ENDINGS: &[&str] = &[
+    "colored", "coloured", "color", "colour", "shaded", "hued", "toned", "tinted",
+];
 const MATERIALS_AND_SIZES: &str =
     "dark light small big large little tall short wooden metal plastic glass ceramic porcelain";
 
@@ -436,6 +441,7 @@ pub(crate) fn is_coordinable_adjective(word: &str) -> bool {
         .split(' ')
         .chain(MATERIALS_AND_SIZES.split(' '))
         .any(|w| w == word)
+        || COLOUR_ENDINGS.iter().any(|e| word.ends_with(e))
         || word.contains('-') && word.split('-').all(is_coordinable_adjective)
 }
 

@@ -25,6 +25,9 @@ pub(crate) struct Cursor<'a> {
     /// Inside a describing phrase (`from cocoa and milk`, `for cooking and spreading`), where a bare `and`
     /// joins words of the description rather than objects.
     pub in_modifier: bool,
+    /// Reading a landmark, where a colour after the head noun starts the next, unpunctuated object (`on the left
+    /// plate yellow and white mug on the right plate`) rather than coordinating adjectives.
+    pub in_landmark: bool,
 }
 
 /// Words after which a noun phrase is a description (`the dessert made of cocoa and milk`, `the can containing
@@ -151,15 +154,20 @@ impl<'a> Cursor<'a> {
         !so_far.is_empty() && bare && describing
     }
 
-    /// `yellow and white mug`: everything so far is a coordinable adjective, so is the word after `and`, and a
-    /// head noun follows it.
+    /// `yellow and white mug`, `that pretty yellow and white mug`: the word before `and` is a coordinable
+    /// adjective, so is the word after it, and a head noun follows.
     fn adjective_coordination(&self, so_far: &[String]) -> bool {
         let next = self.words.get(self.at + 1).copied().unwrap_or("");
         let after = self.words.get(self.at + 2).copied().unwrap_or(COMMA);
-        !so_far.is_empty()
-            && so_far
+        let adjectives = if self.in_landmark {
+            so_far
                 .iter()
                 .all(|w| w == "and" || is_coordinable_adjective(w))
+        } else {
+            so_far.last().is_some_and(|w| is_coordinable_adjective(w))
+        };
+        !so_far.is_empty()
+            && adjectives
             && is_coordinable_adjective(next)
             && after != COMMA
             && !ends_phrase(&self.words, self.at + 2)
@@ -253,7 +261,10 @@ impl<'a> Cursor<'a> {
             self.at = k;
             return Landmark::Position(words);
         }
+        let outer_landmark = self.in_landmark;
+        self.in_landmark = true;
         let first = self.noun_phrase();
+        self.in_landmark = outer_landmark;
         if first.is_empty() {
             return Landmark::It;
         }

@@ -39,12 +39,12 @@ const EXCEPTIONS: &[(&str, &str, &str)] = &[(
 /// one that gains them raises the floor by hand.
 const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
-    ("libero_spatial", 0.97),
+    ("libero_spatial", 0.98),
     ("libero_object", 0.99),
     ("libero_goal", 0.94),
-    ("libero_10", 0.91),
+    ("libero_10", 0.92),
 ];
-const FLOOR_ALL: f64 = 0.95;
+const FLOOR_ALL: f64 = 0.96;
 
 fn bddl_root() -> PathBuf {
     let deps = std::env::var_os("PROBEACT_DEPS")

@@ -111,3 +111,34 @@ fn regression_need_to_go_is_a_modal() {
         ]
     );
 }
+
+/// libero_10 `…_language_39`, `…_27`, `…_40`, `…_30`: an adjective before the colours (`pretty`, `dualcolored`,
+/// `bicolor`, `sunshine shaded`) split `yellow and white mug` into two objects.
+#[test]
+fn regression_colours_after_another_adjective_stay_one_object() {
+    let s = steps("place the porcelain drinking vessel with the white hue on the dish located to the left and place the dualcolored yellow and white porcelain drinking vessel on the dish located to the right");
+    assert_eq!(s.len(), 2);
+    assert_eq!(
+        s[1].object(),
+        "dualcolored yellow and white porcelain drinking vessel"
+    );
+    let s = steps("place the pale ceramic drinking receptacle on the left dish specifically for meals and move the sunshine shaded and pale ceramic drinking receptacle on the right dish specifically for meals");
+    assert_eq!(s.len(), 2);
+}
+
+/// libero_spatial `…_language_19`, `…_5`, `…_22`, `…_32`: a generic rule (`bowls on plates`) then `do that with
+/// the black bowl` or `move the black bowl accordingly` planned nothing.
+#[test]
+fn regression_pro_verb_after_a_generic_placement() {
+    for text in [
+        "The cooking show host recommends bowls on plates for presentation Lets do that with the black bowl nearby",
+        "Our new dining protocol requires bowls on plates Please implement this with the black bowl next to the plate",
+        "To prevent spills were putting bowls on plates today Please move the black bowl accordingly",
+        "In Japanese table setting style we place bowls on plates Please do this with the black bowl you see nearby",
+    ] {
+        let s = steps(text);
+        assert_eq!(s.len(), 1, "{text}");
+        assert_eq!(s[0].target(), Some(("plate", Relation::On)), "{text}");
+        assert!(s[0].object().starts_with("black bowl"), "{text}");
+    }
+}

@@ -145,3 +145,64 @@ fn need_to_before_a_verb_is_a_modal() {
         }]
     );
 }
+
+#[test]
+fn colours_coordinate_after_any_adjective_of_an_object() {
+    assert_eq!(
+        steps("take that pretty yellow and white mug and put it in the microwave"),
+        [pp("pretty yellow and white mug", "microwave", Relation::In)]
+    );
+    assert_eq!(
+        steps("move the sunshine shaded and pale ceramic cup on the right dish"),
+        [pp(
+            "sunshine shaded and pale ceramic cup",
+            "right dish",
+            Relation::On
+        )]
+    );
+    // A noun before `and` still joins two objects.
+    assert_eq!(
+        steps("put the bowl and white mug on the plate"),
+        [
+            pp("bowl", "plate", Relation::On),
+            pp("white mug", "plate", Relation::On)
+        ]
+    );
+    // In a landmark a colour after the head starts the next, unpunctuated object.
+    assert_eq!(
+        steps("put the white mug on the left plate yellow and white mug on the right plate").len(),
+        2
+    );
+}
+
+#[test]
+fn a_pro_verb_repeats_the_placement_last_stated() {
+    assert_eq!(
+        steps("We place bowls on plates. Please do this with the black bowl"),
+        [pp("black bowl", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("Our protocol requires bowls on plates. Implement this with the black bowl next to the plate"),
+        [pp("black bowl next to plate", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("We keep bowls on plates. Move the black bowl accordingly"),
+        [pp("black bowl", "plate", Relation::On)]
+    );
+    // With no placement stated before, there is nothing to repeat.
+    assert!(parse("Please do this with the black bowl").is_err());
+    assert!(parse("Move the black bowl accordingly").is_err());
+}
+
+#[test]
+fn a_gerund_between_nouns_is_part_of_the_compound() {
+    assert_eq!(
+        steps("In Japanese table setting style put the bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+    // After `mind` or before a determiner the gerund still commands.
+    assert_eq!(
+        steps("would you mind placing the bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
