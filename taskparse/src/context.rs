@@ -324,7 +324,10 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
                 last_np = Some(out.len() - 1);
             }
             // `for our meal`, `with the condiments`, `as your next task`: no thing the command acts on.
-            Some((kind, false)) if kind != PrepKind::Purpose || !particle_object(words, start) => {
+            Some((kind, false))
+                if !matches!(kind, PrepKind::Purpose | PrepKind::With)
+                    || !particle_object(words, start) =>
+            {
                 last_np = None;
             }
             _ if after_link || is_event_noun(&head) || looks_plural(&head) => {
@@ -354,7 +357,15 @@ fn particle_object(words: &[&str], start: usize) -> bool {
     while j > 0 && is_possessive_or_determiner(words[j - 1]) {
         j -= 1;
     }
-    j >= 2 && words[j - 1] == "for" && verb_here(words, j - 2) && !is_linking(words[j - 2])
+    if j >= 2 && words[j - 1] == "for" && verb_here(words, j - 2) && !is_linking(words[j - 2]) {
+        return true;
+    }
+    // `after you finish with the bowl`, `once you are done with the mug`: a subject's verb takes `with` as its
+    // particle, and the phrase is the thing it acts on.
+    j >= 3
+        && words[j - 1] == "with"
+        && verb_here(words, j - 2)
+        && matches!(words[j - 3], "you" | "we" | "i" | "are" | "am")
 }
 
 #[cfg(test)]

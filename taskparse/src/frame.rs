@@ -577,14 +577,27 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         gerund && prev.is_some_and(open_class) && words.get(i + 1).is_some_and(|n| open_class(n));
     // `when you get a chance`, `we place bowls on plates`: a verb with a subject states, it does not command;
     // `could you put …` asks, and is one. `is set`, `dont set it anywhere`: a participle, a prohibition.
+    let before_subject = i.checked_sub(2).map(|j| words[j]);
     let stated = prev.is_some_and(|p| {
-        matches!(p, "i" | "we" | "they")
+        // `could we place the bottle in the rack` asks, as `could you` does.
+        (matches!(p, "i" | "we" | "they")
+            && !(p == "we"
+                && before_subject.is_some_and(|b| matches!(b, "could" | "can" | "shall"))))
             || (p == "you"
                 && !i.checked_sub(2).is_some_and(|j| {
-                    matches!(words[j], "could" | "can" | "would" | "will" | "please")
+                    matches!(
+                        words[j],
+                        "could" | "can" | "would" | "will" | "please"
+                        // `the chef recommends you put …`: a directive verb hands the command on.
+                        | "recommends" | "recommend" | "suggests" | "suggest" | "advises"
+                        | "wants" | "asks" | "requests"
+                    )
                         // `why dont you turn on the stove`: a suggestion, asked like a request.
                         || (words[j] == "dont" && j > 0 && words[j - 1] == "why")
                 }))
+            // `and we will add the silverware later` tells what comes after; `we should put …` still suggests.
+            || (p == "will"
+                && before_subject.is_some_and(|b| matches!(b, "i" | "we" | "they")))
     });
     let unasserted = prev.is_some_and(|p| is_copula(p) || matches!(p, "was" | "were" | "been"))
         || words[..i]
@@ -1065,7 +1078,44 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
             && words
                 .get(i + 2)
                 .is_some_and(|a| crate::lexicon::is_article(a));
-        if is_subordinator(w) || prohibition || tag || participial || purpose || comment {
+        // `open the top drawer to put the bowl inside`: an infinitive of a placing verb after the command is the
+        // next step, not a purpose (`to complete the set` is one, below).
+        let before = words[..i].iter().rev().find(|w| !is_filler(w));
+        let next_step = w == "to"
+            && before.is_some_and(|b| !is_leadin(b) && !is_closed_class(b))
+            && command_at(&words, i + 1)
+            && verb_at(&words[i + 1..])
+                .is_some_and(|(k, _)| k == crate::lexicon::VerbKind::Fixed(Action::Transfer))
+            && (0..i).any(|j| command_at(&words, j));
+        if next_step {
+            tokens[i] = "and".to_string();
+            i += 1;
+            continue;
+        }
+        // `… and let it preheat first`, `let me know`: a causative `let` (not `let us`) says what happens next,
+        // not what to do.
+        let causative = w == "let" && words.get(i + 1).is_some_and(|n| *n != "us");
+        // `open the middle drawer the one with the silverware in it`: an apposition that names the object again.
+        let apposition = w == "one"
+            && i >= 2
+            && crate::lexicon::is_article(words[i - 1])
+            && !is_closed_class(words[i - 2])
+            && verb_at(&words[i - 2..]).is_none();
+        if apposition {
+            let end = (i + 1..words.len())
+                .find(|&j| boundary_at(&words, j))
+                .unwrap_or(words.len());
+            tokens.drain(i - 1..end);
+            continue;
+        }
+        if is_subordinator(w)
+            || prohibition
+            || tag
+            || participial
+            || purpose
+            || comment
+            || causative
+        {
             let end = (i + 1..words.len())
                 .find(|&j| boundary_at(&words, j))
                 .unwrap_or(words.len());

@@ -48,7 +48,28 @@ pub(crate) fn tokenize(input: &str) -> Vec<String> {
         }
     }
     flush(&mut word, &mut tokens);
-    reduce_relatives(rewrite_possessives(canonical_phrases(its_is(tokens))))
+    reduce_relatives(rewrite_possessives(canonical_phrases(we_will(its_is(
+        tokens,
+    )))))
+}
+
+/// `… and well add the silverware later`: `well` opening a clause before a verb is `we'll` written without its
+/// apostrophe; the adverb (`as well`, `mix well`) stays.
+fn we_will(tokens: Vec<String>) -> Vec<String> {
+    let mut out: Vec<String> = Vec::with_capacity(tokens.len());
+    for (i, t) in tokens.iter().enumerate() {
+        let opens =
+            i == 0 || matches!(tokens[i - 1].as_str(), "and" | "then" | "so" | COMMA | STOP);
+        let rest: Vec<&str> = tokens[i + 1..].iter().take(3).map(String::as_str).collect();
+        // A verb the parser does not know still shows by its object right after it (`well mix it later`).
+        let unknown_verb = rest.get(1).is_some_and(|o| matches!(*o, "it" | "them"));
+        if t == "well" && opens && (verb_at(&rest).is_some() || unknown_verb) {
+            out.extend(["we", "will"].map(String::from));
+        } else {
+            out.push(t.clone());
+        }
+    }
+    out
 }
 
 /// `… in the bottom drawer of the cabinet Be sure to close it`: with no punctuation, a capitalised word after a
@@ -163,7 +184,9 @@ fn canonical_phrases(tokens: Vec<String>) -> Vec<String> {
         let t = tokens[i].as_str();
         let next = tokens.get(i + 1).map(String::as_str);
         let after_det = out.last().is_some_and(|p| is_possessive_or_determiner(p));
-        if let Some(c) = canonical_direction(t).filter(|_| after_det) {
+        // `the cooking appliances forward section`: before a part noun the variant is a direction, too.
+        let before_part = next.is_some_and(crate::lexicon::is_side_noun);
+        if let Some(c) = canonical_direction(t).filter(|_| after_det || before_part) {
             out.push(c.to_string());
             i += 1;
             continue;

@@ -43,9 +43,8 @@ pub(crate) fn verb_kind(word: &str) -> Option<VerbKind> {
     Some(match word {
         "put" | "place" | "set" | "stack" | "move" | "drop" | "insert" | "transfer" | "bring"
         | "lay" | "deposit" | "load" | "relocate" | "carry" | "position" | "station" | "settle"
-        | "add" | "store" | "arrange" | "return" | "situate" | "shift" | "rest" | "posit" => {
-            VerbKind::Fixed(Transfer)
-        }
+        | "add" | "store" | "arrange" | "return" | "situate" | "shift" | "rest" | "posit"
+        | "stash" | "tuck" => VerbKind::Fixed(Transfer),
         "pick" | "grab" | "take" | "lift" | "grasp" | "get" | "fetch" | "retrieve" | "collect"
         | "raise" | "seize" => VerbKind::Fixed(Acquire),
         "push" | "slide" | "shove" | "nudge" | "pull" | "drag" | "thrust" | "propel" => {
@@ -56,7 +55,7 @@ pub(crate) fn verb_kind(word: &str) -> Option<VerbKind> {
         "open" | "access" => VerbKind::Fixed(Open),
         "close" | "shut" | "seal" => VerbKind::Fixed(Close),
         "turn" | "switch" | "flip" | "power" => VerbKind::OnOff,
-        "activate" | "ignite" => VerbKind::Fixed(TurnOn),
+        "activate" | "ignite" | "engage" => VerbKind::Fixed(TurnOn),
         "deactivate" => VerbKind::Fixed(TurnOff),
         _ => return None,
     })
@@ -166,7 +165,8 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
     if matches!(w(0), "to" | "on" | "at" | "in" | "toward" | "towards") {
         let det = usize::from(w(1) == "the");
         if let Some(r) = dir_relation(w(1 + det)) {
-            let side = usize::from(w(2 + det) == "side");
+            // `to the right side of`, `at the front edge of`.
+            let side = usize::from(is_side_noun(w(2 + det)));
             let in_front = w(0) == "in" && w(1) == "front";
             if w(2 + det + side) == "of" && (w(0) != "in" || in_front) {
                 return Some(rel(
@@ -237,6 +237,15 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         "for" => one(PrepKind::Purpose, false),
         _ => None,
     }
+}
+
+/// Nouns for a part of a thing's extent that, after a direction, still name the direction (`the right side of`,
+/// `the front edge of the stove`, `the forward section`).
+pub(crate) fn is_side_noun(word: &str) -> bool {
+    matches!(
+        word,
+        "side" | "edge" | "section" | "part" | "portion" | "end" | "area" | "half"
+    )
 }
 
 /// Whether a noun phrase cannot continue at `words[i]`: the end, a conjunction, or a preposition.

@@ -41,7 +41,7 @@ const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.98),
     ("libero_object", 0.99),
-    ("libero_goal", 0.94),
+    ("libero_goal", 0.96),
     ("libero_10", 0.92),
 ];
 const FLOOR_ALL: f64 = 0.96;

@@ -142,3 +142,86 @@ fn regression_pro_verb_after_a_generic_placement() {
         assert!(s[0].object().starts_with("black bowl"), "{text}");
     }
 }
+
+/// libero_goal `…_language_46`, `…_49`, `…_7`: `the front edge of the stove` and `the cooking appliances
+/// forward section` lost their direction.
+#[test]
+fn regression_front_edge_and_forward_section() {
+    assert_eq!(
+        steps("Could you please place the plate at the front edge of the stove"),
+        [pp("plate", "stove", Relation::FrontOf)]
+    );
+    let s = steps("propel the flat circular object used for meals towards the heating appliances foremost section");
+    assert_eq!(
+        s[0].target(),
+        Some(("heating appliances front section", Relation::To))
+    );
+}
+
+/// libero_goal `…_language_47`, `…_17`: `stash` and `engage` were unknown verbs.
+#[test]
+fn regression_stash_and_engage() {
+    assert_eq!(
+        steps("Before guests arrive quickly open the top drawer and stash the bowl inside").len(),
+        2
+    );
+    assert!(matches!(
+        steps("engage the cooking appliances power")[..],
+        [Step::TurnOn { .. }]
+    ));
+}
+
+/// libero_goal `…_language_17`, `…_1`, `…_6`, `…_4`, `…_35`, `…_48`, `…_5`, `…_11`: a directive verb before
+/// `you`, `could we`, `well` for `we'll`, `let it …`, `the one with …`, `finish with the bowl` and `to put …`
+/// after the command.
+#[test]
+fn regression_goal_suite_wordings() {
+    let one = |text: &str, object: &str, target: &str| {
+        let s = steps(text);
+        assert_eq!(s.len(), 1, "{text}: {s:?}");
+        assert_eq!(s[0].object(), object, "{text}");
+        assert_eq!(s[0].target().map(|t| t.0), Some(target), "{text}");
+    };
+    one(
+        "The chef recommends you put the bowl on the plate before adding food",
+        "bowl",
+        "plate",
+    );
+    one(
+        "Could we place the wine bottle in the rack",
+        "wine bottle",
+        "rack",
+    );
+    one(
+        "Put the bowl on the plate now and well add the silverware later",
+        "bowl",
+        "plate",
+    );
+    one(
+        "Put the cream cheese in the bowl now and well mix it later with other components",
+        "cream cheese",
+        "bowl",
+    );
+    one(
+        "For best results put the bowl on the stove and let it preheat first",
+        "bowl",
+        "stove",
+    );
+    one(
+        "After you finish with the bowl please put it on the plate for serving",
+        "bowl",
+        "plate",
+    );
+    assert_eq!(
+        steps("Open the middle drawer of the cabinet the one with the silverware in it").len(),
+        1
+    );
+    for text in [
+        "When you get a chance would you mind opening the top drawer to store the bowl inside",
+        "Could you do me a favor Open the top drawer right now to put the bowl inside",
+    ] {
+        let s = steps(text);
+        assert!(matches!(s[0], Step::Open { .. }), "{text}");
+        assert_eq!(s[1].target(), Some(("top drawer", Relation::In)), "{text}");
+    }
+}

@@ -206,3 +206,137 @@ fn a_gerund_between_nouns_is_part_of_the_compound() {
         [pp("bowl", "plate", Relation::On)]
     );
 }
+
+fn push(object: &str, target: &str, relation: Relation) -> Step {
+    Step::Push {
+        object: object.into(),
+        target: target.into(),
+        relation,
+    }
+}
+
+#[test]
+fn directions_with_a_part_noun() {
+    assert_eq!(
+        steps("place the plate at the front edge of the stove"),
+        [pp("plate", "stove", Relation::FrontOf)]
+    );
+    assert_eq!(
+        steps("put the cup on the left part of the table"),
+        [pp("cup", "table", Relation::LeftOf)]
+    );
+    // A direction variant before a part noun is the direction, even with no determiner before it.
+    assert_eq!(
+        steps("slide the dish toward the cooking appliances forward section"),
+        [push(
+            "dish",
+            "cooking appliances front section",
+            Relation::To
+        )]
+    );
+    // Elsewhere `forward` stays as written.
+    assert_eq!(
+        steps("push the plate forward to the stove"),
+        [push("plate forward", "stove", Relation::To)]
+    );
+}
+
+#[test]
+fn more_verbs_stash_and_engage() {
+    assert_eq!(
+        steps("open the top drawer and stash the bowl inside"),
+        [
+            Step::Open {
+                object: "top drawer".into()
+            },
+            pp("bowl", "top drawer", Relation::In)
+        ]
+    );
+    assert_eq!(
+        steps("engage the stove"),
+        [Step::TurnOn {
+            object: "stove".into()
+        }]
+    );
+}
+
+#[test]
+fn requests_through_a_directive_verb_or_could_we() {
+    assert_eq!(
+        steps("The chef recommends you put the bowl on the plate before adding food"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("Could we place the wine bottle in the rack"),
+        [pp("wine bottle", "rack", Relation::In)]
+    );
+    // `we place …` alone still states.
+    assert!(parse("we place the wine bottle in the rack").is_err());
+}
+
+#[test]
+fn what_comes_after_is_no_step() {
+    // `well` opening a clause before a verb is `we'll`: the future is told, not asked.
+    assert_eq!(
+        steps("Put the bowl on the plate now and well add the silverware later"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("Put the cheese in the bowl and well mix it later"),
+        [pp("cheese", "bowl", Relation::In)]
+    );
+    assert_eq!(
+        steps("put the bowl on the stove and let it preheat first"),
+        [pp("bowl", "stove", Relation::On)]
+    );
+    // `let us` still commands.
+    assert_eq!(
+        steps("let us put the bowl on the stove"),
+        [pp("bowl", "stove", Relation::On)]
+    );
+}
+
+#[test]
+fn an_apposition_naming_the_object_again_goes() {
+    assert_eq!(
+        steps("Open the middle drawer of the cabinet the one with the silverware in it"),
+        [Step::Open {
+            object: "middle drawer of cabinet".into()
+        }]
+    );
+    // `one` as a count stays.
+    assert_eq!(
+        steps("put one bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn the_object_of_a_verbs_with_particle_in_a_preamble_is_an_antecedent() {
+    assert_eq!(
+        steps("After you finish with the bowl please put it on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn an_infinitive_of_placing_after_the_command_is_the_next_step() {
+    assert_eq!(
+        steps("open the top drawer to put the bowl inside"),
+        [
+            Step::Open {
+                object: "top drawer".into()
+            },
+            pp("bowl", "top drawer", Relation::In)
+        ]
+    );
+    // A purpose of another verb is no step, and `remember to put` is a lead-in.
+    assert_eq!(
+        steps("put the bowl on the plate to complete the set"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+    assert_eq!(
+        steps("remember to put the bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
