@@ -86,6 +86,8 @@ fn opens_goal(words: &[&str], j: usize) -> bool {
     let question = |w: Option<&&str>| w.is_some_and(|w| is_subordinator(w) || *w == "whether");
     match words.get(j..).unwrap_or(&[]) {
         ["make" | "be", "sure" | "certain", rest @ ..] => !question(rest.first()),
+        // `arrange for the mug to be on the plate`.
+        ["arrange", "for", ..] => true,
         ["ensure" | "confirm" | "verify" | "check", rest @ ..] => !question(rest.first()),
         ["that", ..] => true,
         _ => false,
@@ -160,8 +162,14 @@ pub(crate) fn with_placement(mut tokens: Vec<String>) -> Vec<String> {
     let end = (with + 1..words.len())
         .find(|&j| boundary_at(&words, j))
         .unwrap_or(words.len());
-    let placed_before =
-        (0..with).any(|j| prep_at(&words[j..]).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_))));
+    // In the clause of the `with`: `… atop the dish and place the dessert with a rich flavor to the right of …`
+    // gives the dessert, not the flavor, its direction.
+    let clause_start = (0..with)
+        .rev()
+        .find(|&j| boundary_at(&words, j))
+        .map_or(0, |j| j + 1);
+    let placed_before = (clause_start..with)
+        .any(|j| prep_at(&words[j..]).is_some_and(|p| matches!(p.kind, PrepKind::Rel(_))));
     let direction = (with + 2..end).find(|&k| {
         prep_at(&words[k..])
             .is_some_and(|p| matches!(p.kind, PrepKind::Rel(r) if r.is_directional()))
@@ -594,6 +602,11 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                     )
                         // `why dont you turn on the stove`: a suggestion, asked like a request.
                         || (words[j] == "dont" && j > 0 && words[j - 1] == "why")
+                        // `… until you put both pots on the stove`, `after you turn on the stove …`: what the
+                        // listener does in a time clause is what is asked (not `when you get a chance`, and not
+                        // `before you …`, which would run it out of order).
+                        || (matches!(words[j], "until" | "when" | "while" | "after" | "once")
+                            && words[i] != "get")
                 }))
             // `and we will add the silverware later` tells what comes after; `we should put …` still suggests.
             || (p == "will"
@@ -793,7 +806,10 @@ fn leading_adverbial_dropped(subject: Vec<&str>) -> Vec<&str> {
 /// when no command starts before its copula, so `put the bowl where it is safe` stays a command.
 pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     let words = strs(tokens);
-    let first_command = (0..words.len()).find(|&i| command_at(&words, i));
+    // `arrange for` frames the goal, it commands nothing of its own.
+    let first_command = (0..words.len()).find(|&i| {
+        command_at(&words, i) && !(words[i] == "arrange" && words.get(i + 1) == Some(&"for"))
+    });
     let pivot = (0..words.len()).find(|&i| {
         is_copula(words[i])
             || is_belonging(words[i])
@@ -815,7 +831,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
             matches!(
                 words[j],
                 "sure" | "ensure" | "verify" | "confirm" | "check" | "certain"
-            )
+            ) || (words[j] == "arrange" && words.get(j + 1) == Some(&"for"))
         });
     if !framed && first_command.is_some() {
         return None;
@@ -831,7 +847,7 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
                 matches!(
                     words[j],
                     "sure" | "certain" | "ensure" | "that" | "verify" | "confirm" | "check" | "see"
-                )
+                ) || (words[j] == "for" && j > 0 && words[j - 1] == "arrange")
             })
             .map_or(0, |j| j + 1)
     };
@@ -902,7 +918,24 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     {
         k += 1;
     }
-    let rest = &rest[k..];
+    // `… and the pudding to be placed to the right of the plate`: a later conjunct's `to be` and participles are
+    // the statement's words, as after the first subject.
+    let mut rest: Vec<&str> = rest[k..].to_vec();
+    let mut j = 1;
+    while j + 1 < rest.len() {
+        if rest[j] == "to" && rest[j + 1] == "be" {
+            let mut e = j + 2;
+            while e < rest.len()
+                && (is_participle(rest[e]) || is_statement_filler(rest[e]))
+                && state_action(rest[e], rest.get(e + 1).copied()).is_none()
+            {
+                e += 1;
+            }
+            rest.drain(j..e);
+        }
+        j += 1;
+    }
+    let rest = &rest[..];
     let mut out: Vec<&str> = Vec::new();
     if let Some((action, len)) = rest
         .first()
@@ -1053,7 +1086,7 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
             && words
                 .get(i + 1)
                 .is_some_and(|n| matches!(*n, "you" | "we" | "i" | "they" | "someone")))
-            || matches!(w, "thanks" | "thank" | "yes")
+            || matches!(w, "thanks" | "thank" | "yes" | "okay" | "ok")
             || (matches!(w, "i" | "we") && !command_at(&words, i + 1));
         // `being careful not to chip it`, `making sure not to drop it`: a participial adjunct.
         let participial = w == "being"
@@ -1092,6 +1125,25 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
             i += 1;
             continue;
         }
+        // `… just like we do every morning`: a comparison with a clause of its own.
+        let comparison = w == "like"
+            && (words[i - 1] == "just"
+                || words
+                    .get(i + 1)
+                    .is_some_and(|n| matches!(*n, "we" | "you" | "i" | "they")));
+        // `… on it the guests will be here soon`: a statement of its own after the command, with no punctuation.
+        let statement = crate::lexicon::is_article(w)
+            && matches!(words[i - 1], "it" | "them")
+            && (i + 2..words.len().min(i + 5)).any(|k| {
+                matches!(words[k], "will" | "is" | "are" | "should" | "can")
+                    && !is_closed_class(words[k - 1])
+            })
+            && (0..i).any(|j| command_at(&words, j));
+        // `secure it by pushing the panel back`: the means, a gerund after `by`, is no step of its own.
+        let means = w == "by"
+            && words
+                .get(i + 1)
+                .is_some_and(|n| n.ends_with("ing") && verb_at(&words[i + 1..]).is_some());
         // `… and let it preheat first`, `let me know`: a causative `let` (not `let us`) says what happens next,
         // not what to do.
         let causative = w == "let" && words.get(i + 1).is_some_and(|n| *n != "us");
@@ -1115,6 +1167,9 @@ pub(crate) fn drop_adjuncts(mut tokens: Vec<String>) -> Vec<String> {
             || purpose
             || comment
             || causative
+            || comparison
+            || statement
+            || means
         {
             let end = (i + 1..words.len())
                 .find(|&j| boundary_at(&words, j))

@@ -240,10 +240,13 @@ pub(crate) fn parse_clause(
         (VerbKind::Slide, p) => p.unwrap_or(Action::Push),
         // `secure it in the basket` places it; `secure the door`, with nowhere to put it, fastens it shut.
         (VerbKind::Secure, Some(a)) => a,
+        // `secure the entryway to this compartment`: a `to` phrase says what the door leads to, not where it goes.
         (VerbKind::Secure, None)
-            if items
-                .iter()
-                .any(|i| i.pps.iter().any(|p| p.relation().is_some())) =>
+            if items.iter().any(|i| {
+                i.pps
+                    .iter()
+                    .any(|p| p.relation().is_some_and(|r| r != Relation::To))
+            }) =>
         {
             Action::Transfer
         }

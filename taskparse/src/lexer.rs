@@ -166,7 +166,7 @@ fn canonical_direction(word: &str) -> Option<&'static str> {
         "rear" | "hind" => "back",
         "forefront" | "foremost" | "forward" | "fore" => "front",
         "leftmost" | "lefthand" => "left",
-        "rightmost" | "righthand" => "right",
+        "rightmost" | "righthand" | "starboard" => "right",
         _ => return None,
     })
 }
@@ -220,6 +220,27 @@ fn canonical_phrases(tokens: Vec<String>) -> Vec<String> {
             out.push(state.unwrap_or_default().to_string());
             i += 3 + det;
             continue;
+        }
+        // `beside it to the right`: nearness and a direction from one landmark are the direction alone.
+        let near_len = match (t, next) {
+            ("beside" | "near" | "by", _) => 1,
+            ("next", Some("to")) => 2,
+            _ => 0,
+        };
+        let tail: Vec<&str> = tokens[i..]
+            .iter()
+            .skip(near_len)
+            .take(4)
+            .map(String::as_str)
+            .collect();
+        if near_len > 0 {
+            if let ["it", "to", "the", d @ ("left" | "right"), ..] = tail.as_slice() {
+                if tokens.get(i + near_len + 4).is_none_or(|w| w != "of") {
+                    out.extend(["to", "the", d, "of", "it"].map(String::from));
+                    i += near_len + 4;
+                    continue;
+                }
+            }
         }
         // `right now`, `right away`: the intensifier goes with its adverb's filler.
         if t == "right" && !after_det && matches!(next, Some("now" | "away")) {

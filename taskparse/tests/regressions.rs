@@ -225,3 +225,35 @@ fn regression_goal_suite_wordings() {
         assert_eq!(s[1].target(), Some(("top drawer", Relation::In)), "{text}");
     }
 }
+
+/// libero_10 `…_language_39`, `…_43`, `…_23`, `…_48`: `arrange for … to be …` and a `with` phrase that took the
+/// direction of another clause or stood beside `beside it`.
+#[test]
+fn regression_arrange_for_and_with_directions() {
+    for text in [
+        "Arrange for the white mug to be placed on the left plate and the yellow and white mug on the right plate",
+        "Please arrange for the white mug to be on the plate and the chocolate pudding to be placed to the right of the plate",
+        "Arrange for the white mug to be on the plate with the chocolate pudding right beside it to the right",
+        "position the ceramic drinking vessel of lighter hue atop the flat dishware item and place the dessert with a rich cocoa flavor to the starboard side of the flat dishware item",
+    ] {
+        assert_eq!(steps(text).len(), 2, "{text}");
+    }
+}
+
+/// libero_10 `…_language_15`, `…_29`, `…_43`, `…_33`, `…_35`, `…_47`, `…_9`; libero_goal `…_46`: comparisons,
+/// statements and means after the command, commands inside `until you`/`after you`, and `secure … to …`.
+#[test]
+fn regression_libero_10_clauses_around_the_command() {
+    for (text, n) in [
+        ("Turn on the stove and position the moka pot on it just like we do every morning", 2),
+        ("After you turn on the stove and place the moka pot on it we can chat about our plans for the day", 2),
+        ("Turn on the stove and put the moka pot on it the guests will be here soon for coffee", 2),
+        ("place the darkcolored dish used for serving or preparing food into the lowest storage compartment of the storage unit with doors and then secure the entryway to this compartment", 2),
+        ("insert the darkcolored round dish into the lowermost storage section of the kitchen storage unit and secure it by pushing the panel back into position", 2),
+        ("The morning isnt complete until you put both moka pots on the stove", 2),
+        ("I love the smell of coffee when you put both moka pots on the stove", 2),
+        ("Ill prepare the ingredients while you turn on the stove okay", 1),
+    ] {
+        assert_eq!(steps(text).len(), n, "{text}");
+    }
+}

@@ -340,3 +340,113 @@ fn an_infinitive_of_placing_after_the_command_is_the_next_step() {
         [pp("bowl", "plate", Relation::On)]
     );
 }
+
+#[test]
+fn arrange_for_frames_a_goal() {
+    assert_eq!(
+        steps("Arrange for the white mug to be placed on the left plate and the yellow and white mug on the right plate"),
+        [
+            pp("white mug", "left plate", Relation::On),
+            pp("yellow and white mug", "right plate", Relation::On)
+        ]
+    );
+    assert_eq!(
+        steps("arrange for the mug to be on the plate and the pudding to be placed to the right of the plate"),
+        [
+            pp("mug", "plate", Relation::On),
+            pp("pudding", "plate", Relation::RightOf)
+        ]
+    );
+    // `arrange` with an object of its own still places it.
+    assert_eq!(
+        steps("arrange the mug on the plate"),
+        [pp("mug", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn a_with_phrase_takes_its_direction_only_in_its_own_clause() {
+    assert_eq!(
+        steps("put the mug atop the dish and place the dessert with a rich flavor to the starboard side of the dish"),
+        [
+            pp("mug", "dish", Relation::OnTop),
+            pp("dessert with rich flavor", "dish", Relation::RightOf)
+        ]
+    );
+    assert_eq!(
+        steps("put the mug on the plate with the pudding right beside it to the right"),
+        [
+            pp("mug", "plate", Relation::On),
+            pp("pudding", "plate", Relation::RightOf)
+        ]
+    );
+}
+
+#[test]
+fn commands_in_a_time_clause_addressed_to_you() {
+    assert_eq!(
+        steps("The morning isnt complete until you put the pot on the stove"),
+        [pp("pot", "stove", Relation::On)]
+    );
+    assert_eq!(
+        steps("After you turn on the stove and place the pot on it we can chat"),
+        [
+            Step::TurnOn {
+                object: "stove".into()
+            },
+            pp("pot", "stove", Relation::On)
+        ]
+    );
+    assert_eq!(
+        steps("Ill prepare the ingredients while you turn on the stove okay"),
+        [Step::TurnOn {
+            object: "stove".into()
+        }]
+    );
+    // `when you get a chance` asks for nothing.
+    assert_eq!(
+        steps("when you get a chance put the pot on the stove"),
+        [pp("pot", "stove", Relation::On)]
+    );
+}
+
+#[test]
+fn comparisons_statements_and_means_after_the_command_go() {
+    assert_eq!(
+        steps("put the pot on the stove just like we do every morning"),
+        [pp("pot", "stove", Relation::On)]
+    );
+    assert_eq!(
+        steps("turn on the stove and put the pot on it the guests will be here soon"),
+        [
+            Step::TurnOn {
+                object: "stove".into()
+            },
+            pp("pot", "stove", Relation::On)
+        ]
+    );
+    assert_eq!(
+        steps("put the bowl in the drawer and secure it by pushing the panel back"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+    // `like` as a verb of a subject's clause is no comparison to drop, and `by` before a noun is a place.
+    assert_eq!(
+        steps("put the pot by the stove"),
+        [pp("pot", "stove", Relation::Near)]
+    );
+}
+
+#[test]
+fn secure_with_a_to_phrase_closes() {
+    assert_eq!(
+        steps("put the bowl in the drawer and then secure the entryway to this compartment"),
+        [
+            pp("bowl", "drawer", Relation::In),
+            close("entryway to compartment")
+        ]
+    );
+    assert_eq!(
+        steps("secure the milk in the basket"),
+        [pp("milk", "basket", Relation::In)]
+    );
+}
