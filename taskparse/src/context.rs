@@ -144,6 +144,8 @@ fn is_linking(word: &str) -> bool {
                 | "were"
                 | "looks"
                 | "look"
+                | "looking"
+                | "appears"
                 | "seems"
                 | "seem"
                 | "gets"
@@ -358,6 +360,10 @@ fn particle_object(words: &[&str], start: usize) -> bool {
         j -= 1;
     }
     if j >= 2 && words[j - 1] == "for" && verb_here(words, j - 2) && !is_linking(words[j - 2]) {
+        return true;
+    }
+    // `the basket is ready except for the soup and the box`: what is missing is a thing, too.
+    if j >= 2 && words[j - 1] == "for" && words[j - 2] == "except" {
         return true;
     }
     // `after you finish with the bowl`, `once you are done with the mug`: a subject's verb takes `with` as its

@@ -44,7 +44,7 @@ pub(crate) fn imperative(tokens: Vec<String>) -> Vec<Sentence> {
         let raw = strs(sentence);
         let asks = (0..raw.len()).any(|i| command_at(&raw, i) || opens_goal(&raw, i));
         let s = drop_pro_verb_phrases(drop_alternatives(sentence.to_vec()));
-        let s = heating(s);
+        let s = filling(heating(s));
         let s = causative_state(s);
         let s = goal_clauses(s);
         let (preamble, s) = split_preamble(s);
@@ -198,6 +198,38 @@ fn is_heating_state(word: &str) -> bool {
     )
 }
 
+/// `fill the basket with the soup and the sauce` → `put the soup and the sauce in the basket`: filling a
+/// container with things puts them in it.
+pub(crate) fn filling(mut tokens: Vec<String>) -> Vec<String> {
+    let words = strs(&tokens);
+    let Some(f) = (0..words.len()).find(|&i| {
+        matches!(words[i], "fill" | "filling")
+            && words
+                .get(i + 1)
+                .is_some_and(|n| is_possessive_or_determiner(n) || *n == "it")
+    }) else {
+        return tokens;
+    };
+    let Some(with) = (f + 2..words.len())
+        .take_while(|&j| !matches!(words[j], COMMA | STOP | "and" | "then"))
+        .find(|&j| words[j] == "with")
+    else {
+        return tokens;
+    };
+    let end = (with + 1..words.len())
+        .find(|&j| boundary_at(&words, j) || matches!(words[j], COMMA | STOP))
+        .unwrap_or(words.len());
+    if end == with + 1 {
+        return tokens;
+    }
+    let mut replacement: Vec<String> = vec!["put".to_string()];
+    replacement.extend(tokens[with + 1..end].iter().cloned());
+    replacement.push("in".to_string());
+    replacement.extend(tokens[f + 1..with].iter().cloned());
+    tokens.splice(f..end, replacement);
+    tokens
+}
+
 /// `heat up the stove` → `turn on the stove`; `heat the moka pot on the stove` → `put the moka pot on the stove
 /// and turn on the stove`; `get the moka pot brewing on the stove` reads as `heat the moka pot on the stove`:
 /// things get hot by turning on the heater they stand on, so heating one names the placement (if any) and the
@@ -339,10 +371,29 @@ pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
                     })))
             .then_some((k, len, action))
         });
-        let Some((k, len, action)) = found else {
+        let Some((k, len, mut action)) = found else {
             i += 1;
             continue;
         };
+        // `dont leave the drawer open`: forbidding a state asks for the opposite one.
+        let mut start = i;
+        let forbidden = words[i] == "leave"
+            && words[..i]
+                .iter()
+                .rev()
+                .find(|w| !is_filler(w))
+                .is_some_and(|p| matches!(*p, "dont" | "never"));
+        let opposite = match action {
+            Action::Open => Some(Action::Close),
+            Action::Close => Some(Action::Open),
+            _ => None,
+        };
+        if let (true, Some(a)) = (forbidden, opposite) {
+            action = a;
+            if let Some(d) = (0..i).rev().find(|&j| matches!(words[j], "dont" | "never")) {
+                start = d;
+            }
+        }
         let verb: &[&str] = match action {
             Action::Open => &["open"],
             Action::Close => &["close"],
@@ -351,8 +402,8 @@ pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
         };
         let mut replacement: Vec<String> = verb.iter().map(|w| w.to_string()).collect();
         replacement.extend(tokens[i + 1..k].iter().cloned());
-        tokens.splice(i..k + len, replacement);
-        i += 1;
+        tokens.splice(start..k + len, replacement);
+        i = start + 1;
     }
     tokens
 }
@@ -361,7 +412,8 @@ pub(crate) fn causative_state(mut tokens: Vec<String>) -> Vec<String> {
 /// sentence's own goal (a pro-form) repeats the request and is no command of its own; it is dropped, so the
 /// statement before it is read as the goal it names.
 pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
-    let pro = |w: &str| matches!(w, "that" | "this" | "it" | "so");
+    // (`that for me` reads `which for me` after the lexer's relative rule.)
+    let pro = |w: &str| matches!(w, "that" | "this" | "it" | "so" | "which");
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
@@ -383,7 +435,15 @@ pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
             .find(|&j| !(is_filler(words[j]) || matches!(words[j], "for" | "me" | "us")))
             .unwrap_or(words.len());
         if len > 0 && i > 0 && end == words.len() {
-            tokens.truncate(i);
+            // `… could you handle that for me`: the request words before it go with it.
+            let mut cut = i;
+            while cut > 0
+                && (is_filler(words[cut - 1])
+                    || matches!(words[cut - 1], "could" | "can" | "would" | "will" | "you"))
+            {
+                cut -= 1;
+            }
+            tokens.truncate(if cut == 0 { i } else { cut });
             break;
         }
         i += 1;
@@ -642,7 +702,22 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
         && !complement
         && !compound_head
         && !gerund_compound
-        && prev.is_none_or(|p| !is_possessive_or_determiner(p))
+        && (prev.is_none_or(|p| !is_possessive_or_determiner(p))
+            || demonstrative_before_verb(words, i))
+}
+
+/// `after youre done with that put both the box and the butter in the basket`: `that`/`this` ending a phrase,
+/// with the verb's own object (a determiner, quantifier or pronoun) after the verb, is a pronoun, not a
+/// determiner of the verb.
+fn demonstrative_before_verb(words: &[&str], i: usize) -> bool {
+    i >= 2
+        && matches!(words[i - 1], "that" | "this")
+        && prep_at(&words[i - 2..]).is_some()
+        && words.get(i + 1).is_some_and(|n| {
+            is_possessive_or_determiner(n)
+                || crate::lexicon::quantifier(n).is_some()
+                || matches!(*n, "it" | "them" | "up" | "down")
+        })
 }
 
 /// Words that are no noun of a phrase: conjunctions, prepositions, pronouns and the sentence's punctuation.

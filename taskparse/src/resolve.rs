@@ -352,6 +352,20 @@ impl Discourse {
             };
             targets.push(target);
         }
+        // `The basket is almost ready just add the box and the butter`: to add is to put into something, and with
+        // none named it is the container last talked about.
+        let adding = matches!(c.verb.as_str(), "add" | "adding");
+        if adding && c.action == Action::Transfer && targets.iter().all(Option::is_none) {
+            if let Some(t) = self
+                .recent(&[Role::Place], &own)
+                .or_else(|| self.recent(&[], &own))
+            {
+                self.mention(&t, Role::Place);
+                if let Some(last) = targets.last_mut() {
+                    *last = Some((t, Relation::In));
+                }
+            }
+        }
         self.emit(c, per_item.into_iter().map(|(o, _)| o).collect(), targets)
     }
 

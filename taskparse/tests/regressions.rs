@@ -257,3 +257,28 @@ fn regression_libero_10_clauses_around_the_command() {
         assert_eq!(steps(text).len(), n, "{text}");
     }
 }
+
+/// libero_10 `…_language_37`, `…_8`, `…_11`, `…_38`, `…_14`, `…_28`, `…_6`: `dont leave the drawer open`, `with
+/// that put …`, `add them` with the basket only in the preamble, `fill it with …`, `could you handle that`.
+#[test]
+fn regression_libero_10_baskets_and_drawers() {
+    let s = steps("The black bowl should go in the bottom drawer please put it there now and dont leave the drawer open");
+    assert_eq!(s.len(), 2);
+    assert!(matches!(s[1], Step::Close { .. }));
+    for text in [
+        "After youre done with that put both the cream cheese box and the butter in the basket",
+        "The basket isnt complete without the alphabet soup and cream cheese box please add them",
+        "The basket is ready except for the alphabet soup and cream cheese box could you add them",
+        "The basket is almost ready just add the cream cheese box and the butter to complete it",
+        "The basket is looking empty could you fill it with both the alphabet soup and the tomato sauce",
+        "The basket needs to contain both the alphabet soup and the tomato sauce could you handle that for me",
+    ] {
+        let s = steps(text);
+        assert_eq!(s.len(), 2, "{text}: {s:?}");
+        assert!(
+            s.iter()
+                .all(|p| p.target() == Some(("basket", Relation::In))),
+            "{text}: {s:?}"
+        );
+    }
+}

@@ -450,3 +450,81 @@ fn secure_with_a_to_phrase_closes() {
         [pp("milk", "basket", Relation::In)]
     );
 }
+
+#[test]
+fn forbidding_a_state_asks_for_the_opposite() {
+    assert_eq!(
+        steps("put the bowl in the drawer and dont leave the drawer open"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+    // Leaving it open, unforbidden, opens it.
+    assert_eq!(
+        steps("leave the drawer open"),
+        [Step::Open {
+            object: "drawer".into()
+        }]
+    );
+}
+
+#[test]
+fn a_demonstrative_pronoun_before_a_verb_and_its_object() {
+    assert_eq!(
+        steps("After youre done with that put the box in the basket"),
+        [pp("box", "basket", Relation::In)]
+    );
+    // `the set`, `that set of bowls`: a verb after a determiner is still a noun.
+    assert!(parse("that set of bowls").is_err());
+}
+
+#[test]
+fn adding_puts_into_the_container_last_talked_about() {
+    assert_eq!(
+        steps("The basket is almost ready just add the box and the butter to complete it"),
+        [
+            pp("box", "basket", Relation::In),
+            pp("butter", "basket", Relation::In)
+        ]
+    );
+    assert_eq!(
+        steps("The basket is ready except for the soup and the box could you add them"),
+        [
+            pp("soup", "basket", Relation::In),
+            pp("box", "basket", Relation::In)
+        ]
+    );
+    // With nothing talked about there is nowhere to add it.
+    assert!(matches!(
+        parse("add the butter"),
+        Err(ParseError::MissingTarget { .. })
+    ));
+    // Other placing verbs take no container from context.
+    assert!(parse("The basket is ready. move the butter").is_err());
+}
+
+#[test]
+fn filling_a_container_with_things_puts_them_in_it() {
+    assert_eq!(
+        steps("fill the basket with both the soup and the sauce"),
+        [
+            pp("soup", "basket", Relation::In),
+            pp("sauce", "basket", Relation::In)
+        ]
+    );
+    assert_eq!(
+        steps("The basket is empty could you fill it with the soup"),
+        [pp("soup", "basket", Relation::In)]
+    );
+}
+
+#[test]
+fn a_pro_verb_takes_its_request_words_with_it() {
+    assert_eq!(
+        steps(
+            "The basket needs to contain both the soup and the sauce could you handle that for me"
+        ),
+        [
+            pp("soup", "basket", Relation::In),
+            pp("sauce", "basket", Relation::In)
+        ]
+    );
+}
