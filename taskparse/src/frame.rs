@@ -1370,7 +1370,12 @@ mod tests {
     fn a_verb_phrase_repeating_the_request_is_dropped() {
         assert_eq!(
             run("The middle drawer needs to be opened please take care of that"),
-            "open the middle drawer please"
+            "open the middle drawer"
+        );
+        // The request words before it go with it.
+        assert_eq!(
+            run("The basket needs to contain the soup could you handle that for me"),
+            "put the soup in the basket"
         );
         assert_eq!(
             run("The bowl needs to be relocated from the box to the plate would you handle that"),
