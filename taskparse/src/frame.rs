@@ -512,7 +512,11 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
         if let Some(j) = place_end(&words, i) {
             last_place = Some(tokens[i..j].to_vec());
         }
+        // `the box goes in the basket and so does the butter`: `so does X` repeats the placement with X.
+        let so_does =
+            matches!(&words[i..], ["so", "does" | "do", n, ..] if is_possessive_or_determiner(n));
         let pro = match &words[i..] {
+            _ if so_does => 2,
             // (`that with` is `which with` after the lexer's relative rule.)
             ["do" | "implement" | "apply" | "repeat", "this" | "that" | "which", "with", ..] => 3,
             ["do", "the", "same", "with", ..] => 4,
@@ -533,16 +537,22 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
             i += n;
             continue;
         }
-        // The object: to the end of its clause, or to a subject of its own.
+        // The object: to the end of its clause, or to a subject of its own, whose clause goes with it; after `so
+        // does X` to the first word that cannot be in X's phrase (`… so does the butter please handle both`).
         let end = (i + pro..words.len())
             .find(|&j| {
                 matches!(words[j], COMMA | STOP | "and" | "then" | "you" | "we" | "i")
                     || is_subordinator(words[j])
+                    || (so_does && j > i + pro && (is_filler(words[j]) || command_at(&words, j)))
             })
             .unwrap_or(words.len());
-        let clause_end = (end..words.len())
-            .find(|&j| matches!(words[j], COMMA | STOP | "and" | "then"))
-            .unwrap_or(words.len());
+        let clause_end = if so_does {
+            end
+        } else {
+            (end..words.len())
+                .find(|&j| matches!(words[j], COMMA | STOP | "and" | "then"))
+                .unwrap_or(words.len())
+        };
         let mut object: Vec<String> = Vec::new();
         for (k, w) in tokens[i + pro..end].iter().enumerate() {
             let at = i + pro + k;
@@ -741,10 +751,15 @@ fn drop_contrast(mut tokens: Vec<String>) -> Vec<String> {
     let mut i = 1;
     while i < tokens.len() {
         let words = strs(&tokens);
+        // `in the microwave not on the counter`: a rejected place, too.
         let contrast = words[i] == "not"
-            && words
+            && (words
                 .get(i + 1)
                 .is_some_and(|w| crate::lexicon::is_article(w) || matches!(*w, "that" | "this"))
+                // (not `not between A and B`, a negated qualifier whose pair spans an `and`)
+                || prep_at(&words[i + 1..]).is_some_and(|p| {
+                    matches!(p.kind, PrepKind::Rel(r) if r != Relation::Between)
+                }))
             && !is_closed_class(words[i - 1])
             && !is_copula(words[i - 1])
             && !matches!(
@@ -908,6 +923,28 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
                 "sure" | "ensure" | "verify" | "confirm" | "check" | "certain"
             ) || (words[j] == "arrange" && words.get(j + 1) == Some(&"for"))
         });
+    // `The mug needs to go in the microwave … and close it`, `The box goes in the basket and so does the butter`:
+    // an obligation (`needs to`, `should`, `must`) or `goes`/`belongs` says how things should end up, a goal, unless
+    // a later command places the same thing again by a pronoun (`… please put it there`), which makes the
+    // statement that command's preamble.
+    let obliged = is_belonging(words[pivot])
+        || (0..pivot).any(|j| matches!(words[j], "needs" | "need" | "should" | "must"));
+    let restated = (pivot + 1..words.len()).any(|j| {
+        command_at(&words, j)
+            && verb_at(&words[j..]).is_some_and(|(k, n)| {
+                matches!(
+                    k,
+                    crate::lexicon::VerbKind::Fixed(Action::Transfer | Action::Acquire)
+                ) && words.get(j + n).is_none_or(|o| {
+                    matches!(*o, "it" | "them" | "there" | "both")
+                        || prep_at(&words[j + n..]).is_some()
+                })
+            })
+    });
+    // `The bowl goes in the top drawer so open it`: a statement given as the reason for the command stays its
+    // preamble.
+    let reason = first_command.is_some_and(|c| (pivot..c).any(|j| words[j] == "so"));
+    let framed = framed || (obliged && !restated && !reason);
     if !framed && first_command.is_some() {
         return None;
     }

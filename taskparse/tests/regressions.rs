@@ -282,3 +282,24 @@ fn regression_libero_10_baskets_and_drawers() {
         );
     }
 }
+
+/// libero_10 `…_language_3`, `…_7`, `…_18`: a statement of what should be (`needs to go`, `should be placed`,
+/// `goes … and so does …`) was taken for a preamble when a command followed.
+#[test]
+fn regression_obligations_before_a_command_are_goals() {
+    let s = steps("The yellow and white mug needs to go in the microwave not on the counter and please close it afterward");
+    assert_eq!(s.len(), 2, "{s:?}");
+    assert_eq!(s[0].target(), Some(("microwave", Relation::In)));
+    assert_eq!(s[1], close("microwave"));
+    assert_eq!(
+        steps("The white mug should be placed on the left plate and dont forget to put the yellow and white mug on the right plate").len(),
+        2
+    );
+    assert_eq!(
+        steps("The cream cheese box goes in the basket and so does the butter please handle both items"),
+        [
+            pp("cream cheese box", "basket", Relation::In),
+            pp("butter", "basket", Relation::In)
+        ]
+    );
+}

@@ -528,3 +528,48 @@ fn a_pro_verb_takes_its_request_words_with_it() {
         ]
     );
 }
+
+#[test]
+fn an_obligation_states_a_goal_unless_a_command_restates_it() {
+    assert_eq!(
+        steps("The mug needs to go in the microwave and please close it afterward"),
+        [pp("mug", "microwave", Relation::In), close("microwave")]
+    );
+    assert_eq!(
+        steps("The white mug should be placed on the left plate and dont forget to put the red mug on the right plate"),
+        [
+            pp("white mug", "left plate", Relation::On),
+            pp("red mug", "right plate", Relation::On)
+        ]
+    );
+    // A later command placing it by a pronoun makes the statement its preamble: one placement, not two.
+    assert_eq!(
+        steps("The black bowl should go in the bottom drawer please put it there now"),
+        [pp("black bowl", "bottom drawer", Relation::In)]
+    );
+    assert_eq!(
+        steps("The bowl goes in the top drawer so open it and put inside now"),
+        [
+            Step::Open {
+                object: "top drawer".into()
+            },
+            pp("bowl", "top drawer", Relation::In)
+        ]
+    );
+    // A bare statement of how things are stays a preamble.
+    assert_eq!(
+        steps("The sauce is on the counter pick it up and put it in the basket"),
+        [pp("sauce", "basket", Relation::In)]
+    );
+}
+
+#[test]
+fn so_does_repeats_the_placement() {
+    assert_eq!(
+        steps("The box goes in the basket and so does the butter please handle both items"),
+        [
+            pp("box", "basket", Relation::In),
+            pp("butter", "basket", Relation::In)
+        ]
+    );
+}
