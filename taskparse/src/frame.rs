@@ -506,11 +506,44 @@ fn place_end(words: &[&str], i: usize) -> Option<usize> {
 /// clause with a subject of its own after X (`you see nearby`) goes.
 pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
     let mut last_place: Option<Vec<String>> = None;
+    // The bare noun run right before the last place (`requires putting bowls on cabinet tops`), for `comply`.
+    let mut last_object: Vec<String> = Vec::new();
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
         if let Some(j) = place_end(&words, i) {
             last_place = Some(tokens[i..j].to_vec());
+            let mut k = i;
+            while k > 0
+                && !is_closed_class(words[k - 1])
+                && !is_possessive_or_determiner(words[k - 1])
+                && !is_copula(words[k - 1])
+                && !matches!(
+                    words[k - 1],
+                    STOP | "requires" | "require" | "recommends" | "needs"
+                )
+                && verb_at(&words[k - 1..]).is_none()
+            {
+                k -= 1;
+            }
+            last_object = tokens[k..i].to_vec();
+        }
+        // `… requires putting bowls on cabinet tops please comply`: complying does the placement stated, on one of
+        // the things it names.
+        let comply = words[i] == "comply"
+            && words.get(i + 1).is_none_or(|n| *n == STOP)
+            && !last_object.is_empty();
+        if let (true, Some(place)) = (comply, last_place.clone()) {
+            let mut replacement = vec!["put".to_string()];
+            replacement.extend(last_object.iter().cloned());
+            replacement.extend(place);
+            for w in replacement.iter_mut().skip(1) {
+                *w = crate::lexicon::singular(w);
+            }
+            let n = replacement.len();
+            tokens.splice(i..i + 1, replacement);
+            i += n;
+            continue;
         }
         // `the box goes in the basket and so does the butter`: `so does X` repeats the placement with X.
         let so_does =
@@ -702,8 +735,12 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                     && prep_at(&[p]).is_some()
                     && verb_at(&[p]).is_none())
         });
+    // `making sure its centered and secure`: `secure` with nothing after it describes.
+    let adjective =
+        matches!(words[i], "secure" | "secured") && words.get(i + 1).is_none_or(|n| *n == STOP);
     verb_at(&words[i..]).is_some()
         && !noun_use
+        && !adjective
         && !after_prep
         && !get_state
         && !take_care
@@ -944,7 +981,9 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     // `The bowl goes in the top drawer so open it`: a statement given as the reason for the command stays its
     // preamble.
     let reason = first_command.is_some_and(|c| (pivot..c).any(|j| words[j] == "so"));
-    let framed = framed || (obliged && !restated && !reason);
+    // `we need the plate at the front of the stove please move it there`: a wish a command restates is its
+    // preamble, too.
+    let framed = (framed && !(wish && restated)) || (obliged && !restated && !reason);
     if !framed && first_command.is_some() {
         return None;
     }

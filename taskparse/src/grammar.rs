@@ -237,6 +237,18 @@ pub(crate) fn parse_clause(
     }
     let action = match (kind, particle) {
         (VerbKind::Fixed(a), _) => a,
+        // `slide the upper drawer and place the dish within`, `pull the drawer`: drawing a thing with nowhere to
+        // send it opens it (a push still needs its destination).
+        (VerbKind::Slide, None)
+            if matches!(
+                verb.as_str(),
+                "slide" | "sliding" | "pull" | "pulling" | "drag"
+            ) && items
+                .iter()
+                .all(|i| i.pps.iter().all(|p| p.relation().is_none())) =>
+        {
+            Action::Open
+        }
         (VerbKind::Slide, p) => p.unwrap_or(Action::Push),
         // `secure it in the basket` places it; `secure the door`, with nowhere to put it, fastens it shut.
         (VerbKind::Secure, Some(a)) => a,

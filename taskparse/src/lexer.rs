@@ -148,7 +148,12 @@ fn its_is(tokens: Vec<String>) -> Vec<String> {
                     | "centered"
             )
         });
-        if t == "its" && state {
+        // `its important to store it`, `its time to set the table`: `its` with an infinitive after the next word.
+        let infinitive = tokens.get(i + 2).is_some_and(|w| w == "to")
+            && tokens
+                .get(i + 3)
+                .is_some_and(|v| verb_at(&[v.as_str()]).is_some());
+        if t == "its" && (state || infinitive) {
             out.push("it".to_string());
             out.push("is".to_string());
         } else {

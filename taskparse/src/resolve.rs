@@ -366,6 +366,17 @@ impl Discourse {
                 }
             }
         }
+        // `Place the bottle on the rack. Its important to store it properly`: a placing verb on `it` with nowhere to
+        // go, right after `it` was placed, says again what was just done.
+        let again = c.action == Action::Transfer
+            && targets.iter().all(Option::is_none)
+            && c.items.iter().all(|i| i.head == Head::It)
+            && self.pending.is_empty()
+            && matches!(self.steps.last(), Some(Step::PickPlace { object, .. })
+                if own.iter().all(|o| o == object));
+        if again {
+            return Ok(());
+        }
         self.emit(c, per_item.into_iter().map(|(o, _)| o).collect(), targets)
     }
 

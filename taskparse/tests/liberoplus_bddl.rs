@@ -41,10 +41,10 @@ const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.98),
     ("libero_object", 0.99),
-    ("libero_goal", 0.97),
+    ("libero_goal", 0.98),
     ("libero_10", 0.96),
 ];
-const FLOOR_ALL: f64 = 0.97;
+const FLOOR_ALL: f64 = 0.98;
 
 fn bddl_root() -> PathBuf {
     let deps = std::env::var_os("PROBEACT_DEPS")

@@ -303,3 +303,30 @@ fn regression_obligations_before_a_command_are_goals() {
         ]
     );
 }
+
+/// libero_goal `…_language_27` (two), `…_25`, `…_30`, `…_32`: `slide the upper drawer`, `its important to store
+/// it`, `we need … please move it there`, `centered and secure`, `please comply`.
+#[test]
+fn regression_goal_suite_restatements() {
+    for (text, n) in [
+        ("Slide the upper drawer and place the dish within", 2),
+        (
+            "Place the wine bottle on the rack please Its important to store it properly",
+            1,
+        ),
+        (
+            "The recipe says we need the plate at the front of the stove please move it there",
+            1,
+        ),
+        (
+            "Gently place the bowl on the cabinet making sure its centered and secure",
+            1,
+        ),
+        (
+            "Our new storage system requires putting bowls on cabinet tops please comply",
+            1,
+        ),
+    ] {
+        assert_eq!(steps(text).len(), n, "{text}");
+    }
+}

@@ -573,3 +573,57 @@ fn so_does_repeats_the_placement() {
         ]
     );
 }
+
+#[test]
+fn drawing_a_thing_with_nowhere_to_send_it_opens_it() {
+    assert_eq!(
+        steps("Slide the upper drawer and place the dish within"),
+        [
+            Step::Open {
+                object: "upper drawer".into()
+            },
+            pp("dish", "upper drawer", Relation::In)
+        ]
+    );
+    // With a destination it is a push; `push` alone still needs one.
+    assert_eq!(
+        steps("slide the plate to the stove"),
+        [push("plate", "stove", Relation::To)]
+    );
+    assert!(parse("push the drawer").is_err());
+}
+
+#[test]
+fn secure_at_the_end_describes() {
+    assert_eq!(
+        steps("place the bowl on the cabinet making sure its centered and secure"),
+        [pp("bowl", "cabinet", Relation::On)]
+    );
+    assert_eq!(
+        steps("put the bowl in the drawer and secure the drawer"),
+        [pp("bowl", "drawer", Relation::In), close("drawer")]
+    );
+}
+
+#[test]
+fn a_wish_or_a_placement_said_again_adds_no_step() {
+    assert_eq!(
+        steps("we need the plate at the front of the stove please move it there"),
+        [pp("plate", "stove", Relation::FrontOf)]
+    );
+    assert_eq!(
+        steps("Place the wine bottle on the rack please Its important to store it properly"),
+        [pp("wine bottle", "rack", Relation::On)]
+    );
+    // `it` naming something else still needs its destination.
+    assert!(parse("put the bowl on the plate then open the drawer and store it").is_err());
+}
+
+#[test]
+fn complying_does_the_placement_stated() {
+    assert_eq!(
+        steps("Our new storage system requires putting bowls on cabinet tops please comply"),
+        [pp("bowl", "cabinet top", Relation::On)]
+    );
+    assert!(parse("please comply").is_err());
+}
