@@ -187,7 +187,7 @@ pub(crate) fn with_placement(mut tokens: Vec<String>) -> Vec<String> {
 
 /// Whether `word` names getting something hot (`heat`, `heating`).
 fn is_heat(word: &str) -> bool {
-    matches!(word, "heat" | "heating")
+    matches!(word, "heat" | "heating" | "brew" | "brewing")
 }
 
 /// A participle that, after `get NP`, says the thing is to be heated (`get the moka pot brewing`).
@@ -267,12 +267,10 @@ pub(crate) fn heating(mut tokens: Vec<String>) -> Vec<String> {
         // gerund only where a gerund commands (`by heating`, `would you mind heating`, `… and heating`), not in
         // `for proper heating its important to …`.
         let next = words.get(i + 1).copied();
-        let commanded = next
-            .is_some_and(|n| matches!(n, "up" | "it" | "them") || is_possessive_or_determiner(n))
-            && (words[i] == "heat"
-                || prev.is_some_and(|p| {
-                    matches!(p, "by" | "mind" | "start" | "and" | "then" | COMMA)
-                }))
+        let commanded = next.is_some_and(|n| {
+            matches!(n, "up" | "it" | "them" | "some") || is_possessive_or_determiner(n)
+        }) && (words[i] == "heat"
+            || prev.is_some_and(|p| matches!(p, "by" | "mind" | "start" | "and" | "then" | COMMA)))
             && prev.is_none_or(|p| {
                 !is_possessive_or_determiner(p)
                     && (p == "by"
@@ -290,7 +288,11 @@ pub(crate) fn heating(mut tokens: Vec<String>) -> Vec<String> {
                     || (words[j] == "to" && j > i + 1)
             })
             .unwrap_or(words.len());
-        let span: Vec<String> = tokens[i + 1..end]
+        // `brewing some coffee using the moka pot on the stove`: what is brewed in is what gets hot.
+        let from = (i + 1..end)
+            .find(|&j| words[j] == "using")
+            .map_or(i + 1, |j| j + 1);
+        let span: Vec<String> = tokens[from..end]
             .iter()
             .filter(|w| *w != "up")
             .cloned()
@@ -546,8 +548,9 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
             continue;
         }
         // `the box goes in the basket and so does the butter`: `so does X` repeats the placement with X.
-        let so_does =
-            matches!(&words[i..], ["so", "does" | "do", n, ..] if is_possessive_or_determiner(n));
+        let so_does = matches!(&words[i..], ["so", "does" | "do", n, ..] if is_possessive_or_determiner(n))
+            // `… in the basket and dont forget the butter too`: a thing not to forget gets the same placement.
+                || matches!(&words[i..], ["dont", "forget", n, ..] if is_possessive_or_determiner(n));
         let pro = match &words[i..] {
             _ if so_does => 2,
             // (`that with` is `which with` after the lexer's relative rule.)
@@ -576,7 +579,11 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
             .find(|&j| {
                 matches!(words[j], COMMA | STOP | "and" | "then" | "you" | "we" | "i")
                     || is_subordinator(words[j])
-                    || (so_does && j > i + pro && (is_filler(words[j]) || command_at(&words, j)))
+                    || (so_does
+                        && j > i + pro
+                        && (is_filler(words[j])
+                            || command_at(&words, j)
+                            || matches!(words[j], "too" | "as")))
             })
             .unwrap_or(words.len());
         let clause_end = if so_does {
@@ -1103,7 +1110,32 @@ pub(crate) fn goal_statement(tokens: &[String]) -> Option<Vec<String>> {
     } else if prep_relation_at(rest) {
         out.push("put");
         out.extend(&subject);
-        out.extend(rest);
+        // `make sure the mug is inside the closed microwave`: a state of the place is part of the goal, one more
+        // command after the placement (`… and close the microwave`).
+        let state = (1..rest.len()).find(|&k| {
+            matches!(rest[k], "closed" | "shut" | "open" | "opened")
+                && (crate::lexicon::is_article(rest[k - 1]) || prep_at(&rest[k - 1..]).is_some())
+                && rest.get(k + 1).is_some_and(|n| !is_closed_class(n))
+                && (0..k).any(|j| prep_relation_at(&rest[j..]))
+        });
+        match state {
+            Some(k) => {
+                let end = (k + 1..rest.len())
+                    .find(|&j| is_closed_class(rest[j]) || is_copula(rest[j]))
+                    .unwrap_or(rest.len());
+                out.extend(&rest[..k]);
+                out.extend(&rest[k + 1..]);
+                out.push("and");
+                out.push(if matches!(rest[k], "closed" | "shut") {
+                    "close"
+                } else {
+                    "open"
+                });
+                out.push("the");
+                out.extend(&rest[k + 1..end]);
+            }
+            None => out.extend(rest),
+        }
     } else {
         return None;
     }

@@ -387,7 +387,7 @@ pub(crate) fn is_relative_filler(word: &str) -> bool {
 
 const FILLERS: &str =
     "please just kindly simply carefully gently slowly quickly again also now securely properly \
-    tightly firmly afterwards afterward immediately completely fully neatly safely promptly";
+    tightly firmly afterwards afterward immediately completely fully neatly safely promptly too";
 
 const OPENERS: &str = "now first firstly secondly finally lastly afterwards afterward next then";
 

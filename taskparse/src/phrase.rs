@@ -49,6 +49,11 @@ fn is_modifier_marker(word: &str) -> bool {
             | "shaped"
             | "colored"
             | "coloured"
+            // A relative clause's verb (`the vessel that holds beverages and has a white hue`).
+            | "holds"
+            | "has"
+            | "contains"
+            | "features"
     )
 }
 

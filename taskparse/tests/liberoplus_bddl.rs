@@ -42,7 +42,7 @@ const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.98),
     ("libero_object", 0.99),
     ("libero_goal", 0.98),
-    ("libero_10", 0.96),
+    ("libero_10", 0.97),
 ];
 const FLOOR_ALL: f64 = 0.98;
 

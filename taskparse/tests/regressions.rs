@@ -330,3 +330,28 @@ fn regression_goal_suite_restatements() {
         assert_eq!(steps(text).len(), n, "{text}");
     }
 }
+
+/// libero_10 `…_language_33`, `…_48`, `…_17`, `…_11`: `dont forget the butter too`, `inside the closed microwave`
+/// in a stated goal, a relative clause with two verbs, `brewing … using the moka pot on the stove`.
+#[test]
+fn regression_libero_10_remembered_things_and_states() {
+    assert_eq!(
+        steps(
+            "I need you to put the cream cheese box in the basket and dont forget the butter too"
+        )
+        .len(),
+        2
+    );
+    assert_eq!(
+        steps("Make sure the yellow and white mug is inside the closed microwave")[1],
+        close("microwave")
+    );
+    assert_eq!(
+        steps("place the ceramic vessel that holds beverages and has a solid white hue on the dish situated to your left and place the dualcolored ceramic vessel used for sipping warm fluids featuring hues of sunshine brightness mixed with white on the serving dish to your right").len(),
+        2
+    );
+    assert_eq!(
+        steps("Could you start brewing some coffee using the moka pot on the stove please").len(),
+        2
+    );
+}

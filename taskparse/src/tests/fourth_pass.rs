@@ -627,3 +627,57 @@ fn complying_does_the_placement_stated() {
     );
     assert!(parse("please comply").is_err());
 }
+
+#[test]
+fn a_thing_not_to_forget_gets_the_same_placement() {
+    assert_eq!(
+        steps("put the box in the basket and dont forget the butter too"),
+        [
+            pp("box", "basket", Relation::In),
+            pp("butter", "basket", Relation::In)
+        ]
+    );
+    // `dont forget to …` is still a lead-in.
+    assert_eq!(
+        steps("put the box in the basket and dont forget to close the drawer"),
+        [pp("box", "basket", Relation::In), close("drawer")]
+    );
+}
+
+#[test]
+fn a_state_of_the_goals_place_is_one_more_command() {
+    assert_eq!(
+        steps("Make sure the mug is inside the closed microwave"),
+        [pp("mug", "microwave", Relation::In), close("microwave")]
+    );
+    // In a command the adjective only describes.
+    assert_eq!(
+        steps("put the mug inside the closed microwave"),
+        [pp("mug", "closed microwave", Relation::In)]
+    );
+}
+
+#[test]
+fn a_relative_clause_with_two_verbs_is_one_description() {
+    assert_eq!(
+        steps("place the vessel that holds beverages and has a white hue on the dish"),
+        [pp(
+            "vessel holds beverages and has white hue",
+            "dish",
+            Relation::On
+        )]
+    );
+}
+
+#[test]
+fn brewing_heats_what_it_brews_in() {
+    assert_eq!(
+        steps("Could you start brewing some coffee using the moka pot on the stove please"),
+        [
+            pp("moka pot", "stove", Relation::On),
+            Step::TurnOn {
+                object: "stove".into()
+            }
+        ]
+    );
+}
