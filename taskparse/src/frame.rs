@@ -458,16 +458,53 @@ pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
 pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
     let mut out: Vec<String> = Vec::with_capacity(tokens.len());
     let mut last_place: Option<Vec<String>> = None;
+    // `The basket looks empty … place it there`: with no place named, the thing a statement is about.
+    let mut subject: Option<Vec<String>> = None;
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
         if let Some(j) = place_end(&words, i) {
             last_place = Some(tokens[i..j].to_vec());
         }
+        let opens = i == 0 || words[i - 1] == STOP;
+        if opens && subject.is_none() && crate::lexicon::is_article(words[i]) {
+            let verb = (i + 2..words.len().min(i + 6))
+                .take_while(|&k| !is_closed_class(words[k - 1]) || k == i + 1)
+                .find(|&k| {
+                    is_copula(words[k]) || matches!(words[k], "looks" | "seems" | "appears")
+                });
+            if let Some(k) = verb {
+                if (i + 1..k).all(|j| !is_closed_class(words[j]) && verb_at(&words[j..]).is_none())
+                {
+                    // `The bowls spot is the bottom drawer`: a predicate noun names the place itself.
+                    let predicate = words
+                        .get(k + 1)
+                        .is_some_and(|d| crate::lexicon::is_article(d))
+                        .then(|| {
+                            let end = (k + 2..words.len())
+                                .find(|&j| {
+                                    is_closed_class(words[j])
+                                        || is_possessive_or_determiner(words[j])
+                                        || command_at(&words, j)
+                                })
+                                .unwrap_or(words.len());
+                            tokens[k + 1..end].to_vec()
+                        })
+                        .filter(|p| p.len() > 1);
+                    subject = predicate.or_else(|| Some(tokens[i..k].to_vec()));
+                }
+            }
+        }
         let existential = matches!(words.get(i + 1), Some(&("is" | "are" | "was")));
         if words[i] == "there" && !existential {
             if let Some(place) = &last_place {
                 out.extend(place.iter().cloned());
+                i += 1;
+                continue;
+            }
+            if let Some(s) = &subject {
+                out.push("in".to_string());
+                out.extend(s.iter().cloned());
                 i += 1;
                 continue;
             }

@@ -355,3 +355,18 @@ fn regression_libero_10_remembered_things_and_states() {
         2
     );
 }
+
+/// libero_object `…_language_50`, `…_23`, `…_43`: `The basket looks empty … place it there` had no place for
+/// `there`.
+#[test]
+fn regression_there_names_the_statements_subject() {
+    for text in [
+        "The basket looks empty lets start by picking up the orange juice and placing it there",
+        "The basket looks empty pick up the salad dressing and place it there to complete our meal setup",
+        "The basket is missing one item pick up the salad dressing and place it there to complete the set",
+    ] {
+        let s = steps(text);
+        assert_eq!(s.len(), 1, "{text}");
+        assert_eq!(s[0].target(), Some(("basket", Relation::In)), "{text}");
+    }
+}

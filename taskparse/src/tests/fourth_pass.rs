@@ -681,3 +681,22 @@ fn brewing_heats_what_it_brews_in() {
         ]
     );
 }
+
+#[test]
+fn there_with_no_place_named_is_what_the_opening_statement_is_about() {
+    assert_eq!(
+        steps("The basket looks empty pick up the salad dressing and place it there"),
+        [pp("salad dressing", "basket", Relation::In)]
+    );
+    // A predicate noun names the place itself.
+    assert_eq!(
+        steps("The usual spot is the bottom drawer pick up the bowl and place it there"),
+        [pp("bowl", "bottom drawer", Relation::In)]
+    );
+    // A place named before still wins, and with no statement `there` stays unreadable.
+    assert_eq!(
+        steps("The basket is by the plate pick up the milk and put it there"),
+        [pp("milk", "plate", Relation::Near)]
+    );
+    assert!(parse("pick up the milk and put it there").is_err());
+}
