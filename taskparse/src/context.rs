@@ -231,7 +231,7 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
                 .filter(|w| !is_possessive_or_determiner(w))
                 .map(|w| w.to_string())
                 .collect();
-            between_open = qualifies && p.kind == PrepKind::Rel(crate::plan::Relation::Between);
+            between_open = p.kind == PrepKind::Rel(crate::plan::Relation::Between);
             prep = Some((p.kind, qualifies));
             i += p.len;
             continue;
@@ -239,10 +239,15 @@ pub(crate) fn mentions(words: &[&str]) -> Vec<Mention> {
         // `between the plate and the ramekin`: the `and` closes the pair, inside the qualifier.
         if w == "and" && between_open {
             between_open = false;
-            if let Some(m) = last_np.and_then(|k| out.get_mut(k)) {
-                m.words.push(w.to_string());
+            // The pair's second landmark: inside the qualifier when the pair qualifies a thing, else a place of
+            // its own (`the bowl is between the plate and ramekin`).
+            let qualifying = last_np.and_then(|k| out.get(k)).is_some_and(|m| !m.place);
+            if qualifying {
+                if let Some(m) = last_np.and_then(|k| out.get_mut(k)) {
+                    m.words.push(w.to_string());
+                }
             }
-            prep = Some((PrepKind::Rel(crate::plan::Relation::Between), true));
+            prep = Some((PrepKind::Rel(crate::plan::Relation::Between), qualifying));
             i += 1;
             continue;
         }

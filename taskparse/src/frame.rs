@@ -433,8 +433,10 @@ pub(crate) fn drop_pro_verb_phrases(mut tokens: Vec<String>) -> Vec<String> {
             _ => 0,
         };
         // Only at the end of the sentence or before `for me`, `please`, `now`: elsewhere the verb has an object.
+        // (A subordinate clause after it, `… handle it carefully as its fragile`, ends it as well.)
         let end = (i + len..words.len())
             .find(|&j| !(is_filler(words[j]) || matches!(words[j], "for" | "me" | "us")))
+            .filter(|&j| !is_subordinator(words[j]))
             .unwrap_or(words.len());
         if len > 0 && i > 0 && end == words.len() {
             // `… could you handle that for me`: the request words before it go with it.

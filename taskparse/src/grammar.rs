@@ -227,6 +227,23 @@ pub(crate) fn parse_clause(
         if cur.peek().is_none() {
             break;
         }
+        // `take the bowl off the stove and onto the plate`: a phrase after `and` goes on with the same object.
+        if cur.at > before && crate::lexicon::prep_at(cur.rest()).is_some() {
+            let more = cur.prep_phrases();
+            if !more.is_empty() {
+                if let Some(last) = items.last_mut() {
+                    last.pps.extend(more);
+                }
+                while let Some(p) = cur.particle_here() {
+                    particle = particle.or(p);
+                    cur.at += 1;
+                }
+                if cur.peek().is_none() {
+                    break;
+                }
+                continue;
+            }
+        }
         if cur.at == before {
             let words = cur.rest().join(" ");
             return Err(ParseError::TrailingWords {

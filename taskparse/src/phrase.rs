@@ -252,6 +252,23 @@ impl<'a> Cursor<'a> {
             self.at += 1;
             return Landmark::It;
         }
+        // `from next to the ramekin`: a source given by where it is; the inner phrase is the landmark.
+        if prep.kind == PrepKind::From {
+            if let Some(inner) = prep_at(self.rest()).filter(|p| matches!(p.kind, PrepKind::Rel(_)))
+            {
+                let mut words: Vec<String> = self.rest()[..inner.len]
+                    .iter()
+                    .filter(|w| !is_determiner(w))
+                    .map(|w| w.to_string())
+                    .collect();
+                self.at += inner.len;
+                let np = self.noun_phrase();
+                if !np.is_empty() {
+                    words.extend(np);
+                    return Landmark::Phrase(words);
+                }
+            }
+        }
         // A bare position: det* position-word+ then the end of the phrase.
         let mut j = self.at;
         while self.words.get(j).is_some_and(|w| is_determiner(w)) {

@@ -39,7 +39,7 @@ const EXCEPTIONS: &[(&str, &str, &str)] = &[(
 /// one that gains them raises the floor by hand.
 const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
-    ("libero_spatial", 0.98),
+    ("libero_spatial", 0.99),
     ("libero_object", 1.0),
     ("libero_goal", 0.98),
     ("libero_10", 0.97),

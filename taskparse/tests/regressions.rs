@@ -370,3 +370,21 @@ fn regression_there_names_the_statements_subject() {
         assert_eq!(s[0].target(), Some(("basket", Relation::In)), "{text}");
     }
 }
+
+/// libero_spatial `…_language_9` (two), `…_35`, `…_29`: `handle it carefully as its fragile`, `off the stove
+/// and onto the plate`, `from next to the ramekin`, and `it` after `is between the plate and ramekin` naming the
+/// ramekin.
+#[test]
+fn regression_spatial_sources_and_pairs() {
+    for text in [
+        "The black bowl at the center of the table needs to be placed on the plate please handle it carefully as its fragile",
+        "As part of kitchen organization please take the black bowl off the stove and onto the plate",
+        "For our cooking session preparation please move the black bowl from next to the ramekin to the plate",
+        "I noticed the black bowl is between the plate and ramekin could you move it onto the plate for me",
+    ] {
+        let s = steps(text);
+        assert_eq!(s.len(), 1, "{text}");
+        assert!(s[0].object().starts_with("black bowl"), "{text}: {s:?}");
+        assert_eq!(s[0].target().map(|t| t.0), Some("plate"), "{text}");
+    }
+}

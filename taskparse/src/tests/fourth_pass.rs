@@ -700,3 +700,37 @@ fn there_with_no_place_named_is_what_the_opening_statement_is_about() {
     );
     assert!(parse("pick up the milk and put it there").is_err());
 }
+
+#[test]
+fn a_pro_verb_before_a_reason_still_repeats_the_request() {
+    assert_eq!(
+        steps("The bowl needs to be placed on the plate please handle it carefully as its fragile"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
+
+#[test]
+fn a_source_given_by_where_it_is() {
+    assert_eq!(
+        steps("move the black bowl from next to the ramekin to the plate"),
+        [pp("black bowl from next to ramekin", "plate", Relation::To)]
+    );
+}
+
+#[test]
+fn a_phrase_after_and_goes_on_with_the_same_object() {
+    assert_eq!(
+        steps("take the black bowl off the stove and onto the plate"),
+        [pp("black bowl off stove", "plate", Relation::On)]
+    );
+    // A noun after `and` is still another object.
+    assert_eq!(steps("put the bowl and the mug on the plate").len(), 2);
+}
+
+#[test]
+fn both_landmarks_of_a_stated_between_are_places() {
+    assert_eq!(
+        steps("I noticed the black bowl is between the plate and ramekin could you move it onto the plate"),
+        [pp("black bowl", "plate", Relation::On)]
+    );
+}
