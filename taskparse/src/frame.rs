@@ -465,7 +465,9 @@ pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        if let Some(j) = place_end(&words, i) {
+        // (From the start of a preposition only: `next to the plate` is one phrase, not `to the plate`.)
+        let inside = i > 0 && prep_at(&words[i - 1..]).is_some_and(|p| p.len > 1);
+        if let Some(j) = place_end(&words, i).filter(|_| !inside) {
             last_place = Some(tokens[i..j].to_vec());
         }
         let opens = i == 0 || words[i - 1] == STOP;
@@ -552,7 +554,8 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        if let Some(j) = place_end(&words, i) {
+        let inside = i > 0 && prep_at(&words[i - 1..]).is_some_and(|p| p.len > 1);
+        if let Some(j) = place_end(&words, i).filter(|_| !inside) {
             last_place = Some(tokens[i..j].to_vec());
             let mut k = i;
             while k > 0

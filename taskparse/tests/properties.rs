@@ -137,6 +137,10 @@ const TAILS: &[&str] = &[
     "can you handle that",
     "but dont spill anything",
     "before the guests arrive",
+    "okay",
+    "just like we do every morning",
+    "and let it rest",
+    "and well add the rest later",
 ];
 
 fn step() -> impl Strategy<Value = Step> {
@@ -260,6 +264,67 @@ proptest! {
         let text = plan.to_string();
         prop_assert_eq!(parse(&format!("{text}{stop}{comment}")), Ok(plan.clone()), "{} {}", text, comment);
         prop_assert_eq!(parse(&format!("{comment}. {text}")), Ok(plan), "{} {}", comment, text);
+    }
+
+    /// A placing verb with nowhere to go is held for the `it` a later clause places (`resolve`, `unplaced`), and
+    /// a time clause addressed to `you` asks for what it says (`frame::command_at`).
+    #[test]
+    fn held_placements_read_as_one_step(
+        object in select(PLAIN_OBJECTS),
+        target in select(TARGETS),
+        verb in select(&["move", "relocate", "take"][..]),
+        place in select(&["set it on", "place it on", "put it on"][..]),
+        when in select(&["until you", "when you", "after you"][..]),
+    ) {
+        let one = parse(&format!("put the {object} on the {target}"));
+        prop_assert!(one.is_ok());
+        prop_assert_eq!(parse(&format!("{verb} the {object} and {place} the {target}")), one.clone());
+        prop_assert_eq!(parse(&format!("We are not done {when} put the {object} on the {target}")), one);
+    }
+
+    /// A state named as a place is the state (`lexer::canonical_phrases`), forbidding a state asks for the
+    /// opposite one (`frame::causative_state`), and an obligation stated before a command is a goal of its own
+    /// (`frame::goal_statement`).
+    #[test]
+    fn states_and_obligations_read_as_their_commands(
+        object in select(PLAIN_OBJECTS),
+        fixture in select(&["microwave", "top drawer of cabinet", "drawer", "cabinet door"][..]),
+        target in select(TARGETS),
+        det in select(&["a", "the"][..]),
+        modal in select(&["needs to go", "should go", "must be placed", "goes"][..]),
+    ) {
+        let close = parse(&format!("close the {fixture}"));
+        prop_assert!(close.is_ok());
+        prop_assert_eq!(parse(&format!("push the {fixture} to {det} closed position")), close);
+        let open = parse(&format!("open the {fixture}"));
+        prop_assert_eq!(parse(&format!("pull the {fixture} into {det} open position")), open);
+        prop_assert_eq!(
+            parse(&format!("put the {object} in the {fixture} and dont leave the {fixture} open")),
+            parse(&format!("put the {object} in the {fixture} and close the {fixture}"))
+        );
+        prop_assert_eq!(
+            parse(&format!("The {object} {modal} on the {target} and please close the {fixture}")),
+            parse(&format!("put the {object} on the {target} and close the {fixture}"))
+        );
+    }
+
+    /// `do this with X`, `move X accordingly`, `so does X` and `dont forget X` repeat the placement last stated
+    /// (`frame::pro_verb_placement`).
+    #[test]
+    fn pro_verbs_repeat_the_placement_last_stated(
+        things in select(&["bowl", "mug", "cup", "jar"][..]),
+        places in select(&["plate", "tray", "shelf", "basket"][..]),
+        rel in select(&["on", "in", "next to"][..]),
+        object in select(PLAIN_OBJECTS),
+        other in select(&["butter", "ketchup", "milk"][..]),
+    ) {
+        let want = parse(&format!("put the {object} {rel} the {places}"));
+        prop_assert!(want.is_ok());
+        prop_assert_eq!(parse(&format!("We keep {things}s {rel} {places}s. Please do this with the {object}")), want.clone());
+        prop_assert_eq!(parse(&format!("We keep {things}s {rel} {places}s. Move the {object} accordingly")), want);
+        let both = parse(&format!("put the {object} {rel} the {places} and put the {other} {rel} the {places}"));
+        prop_assert_eq!(parse(&format!("The {object} goes {rel} the {places} and so does the {other}")), both.clone());
+        prop_assert_eq!(parse(&format!("put the {object} {rel} the {places} and dont forget the {other} too")), both);
     }
 
     #[test]

@@ -388,3 +388,18 @@ fn regression_spatial_sources_and_pairs() {
         assert_eq!(s[0].target().map(|t| t.0), Some("plate"), "{text}");
     }
 }
+
+/// Found by `pro_verbs_repeat_the_placement_last_stated`: the place last named was read from inside a
+/// two-word preposition (`next to the plate` remembered as `to the plate`), so `there` and `do this with` placed
+/// `To` instead of `Near`.
+#[test]
+fn regression_the_place_last_named_starts_at_its_preposition() {
+    assert_eq!(
+        steps("The bowl belongs next to the plate please put it there"),
+        [pp("bowl", "plate", Relation::Near)]
+    );
+    assert_eq!(
+        steps("We keep bowls next to plates. Please do this with the mug"),
+        [pp("mug", "plate", Relation::Near)]
+    );
+}
