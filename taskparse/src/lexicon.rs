@@ -224,7 +224,10 @@ pub(crate) fn prep_at(words: &[&str]) -> Option<Prep> {
         "atop" | "above" => one(PrepKind::Rel(Relation::OnTop), false),
         "behind" => one(PrepKind::Rel(Relation::Behind), false),
         "beside" | "near" | "by" | "alongside" => one(PrepKind::Rel(Relation::Near), false),
-        "between" | "amid" | "amidst" | "among" => one(PrepKind::Rel(Relation::Between), false),
+        // `the narrow space separating the dish and the bowl`: a participle that names what lies between.
+        "between" | "amid" | "amidst" | "among" | "separating" | "dividing" => {
+            one(PrepKind::Rel(Relation::Between), false)
+        }
         "into" => one(PrepKind::Rel(Relation::In), true),
         "in" | "inside" | "within" => one(PrepKind::Rel(Relation::In), false),
         "onto" => one(PrepKind::Rel(Relation::On), true),

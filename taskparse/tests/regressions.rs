@@ -403,3 +403,13 @@ fn regression_the_place_last_named_starts_at_its_preposition() {
         [pp("mug", "plate", Relation::Near)]
     );
 }
+
+/// libero_spatial `…_language_6`: `the narrow space separating the flat dish and the small ceramic dish` read the
+/// small dish as a second object.
+#[test]
+fn regression_separating_keeps_its_pair() {
+    assert_eq!(
+        steps("Grasp the darkhued curved container situated in the narrow space separating the flat dish and the small ceramic dish and position it atop the flat dish").len(),
+        1
+    );
+}

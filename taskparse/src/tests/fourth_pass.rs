@@ -734,3 +734,15 @@ fn both_landmarks_of_a_stated_between_are_places() {
         [pp("black bowl", "plate", Relation::On)]
     );
 }
+
+#[test]
+fn separating_names_a_pair_like_between() {
+    assert_eq!(
+        steps("Grasp the bowl in the space separating the flat dish and the small dish and position it atop the flat dish"),
+        [pp(
+            "bowl in space separating flat dish and small dish",
+            "flat dish",
+            Relation::OnTop
+        )]
+    );
+}
