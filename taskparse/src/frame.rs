@@ -784,12 +784,24 @@ pub(crate) fn command_at(words: &[&str], i: usize) -> bool {
                     && prep_at(&[p]).is_some()
                     && verb_at(&[p]).is_none())
         });
+    // `Its time to set the table pick up the bowl …`: what it is time for introduces the command after it.
+    let time_for = prev == Some("to")
+        && i >= 2
+        && words[i - 2] == "time"
+        && (i + 2..words.len()).any(|j| {
+            verb_at(&words[j..]).is_some_and(|(_, n)| n == 2)
+                && words
+                    .get(j + 2)
+                    .is_some_and(|d| is_possessive_or_determiner(d))
+                && command_at(words, j)
+        });
     // `making sure its centered and secure`: `secure` with nothing after it describes.
     let adjective =
         matches!(words[i], "secure" | "secured") && words.get(i + 1).is_none_or(|n| *n == STOP);
     verb_at(&words[i..]).is_some()
         && !noun_use
         && !adjective
+        && !time_for
         && !after_prep
         && !get_state
         && !take_care

@@ -413,3 +413,13 @@ fn regression_separating_keeps_its_pair() {
         1
     );
 }
+
+/// libero_spatial `…_language_35`: `Its time to set the table pick up the black bowl …` planned `set the table`
+/// as a second placement.
+#[test]
+fn regression_time_to_set_the_table_is_a_preamble() {
+    assert_eq!(
+        steps("Its time to set the table pick up the black bowl in the top drawer of the wooden cabinet and place it on the plate").len(),
+        1
+    );
+}

@@ -746,3 +746,16 @@ fn separating_names_a_pair_like_between() {
         )]
     );
 }
+
+#[test]
+fn what_it_is_time_for_introduces_the_command_after_it() {
+    assert_eq!(
+        steps("Its time to set the table pick up the black bowl in the top drawer and place it on the plate"),
+        [pp("black bowl in top drawer", "plate", Relation::On)]
+    );
+    // With no command after it, the infinitive is the command.
+    assert_eq!(
+        steps("Its time to put the bowl on the plate"),
+        [pp("bowl", "plate", Relation::On)]
+    );
+}
