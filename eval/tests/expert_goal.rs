@@ -1,5 +1,5 @@
 //! The scripted expert's fixture skills on real libero_goal tasks: a drawer opened by its handle and the
-//! stove's knob turned, each to LIBERO's own predicate.
+//! stove's knob turned, each to LIBERO's own predicate; the plate pushed to the front of the stove.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
@@ -40,6 +40,30 @@ fn the_middle_drawer_opens() {
 #[test]
 fn the_stove_turns_on() {
     let (o, _) = run("turn_on_the_stove", 0);
+    assert!(o.success, "{o:?}");
+}
+
+/// `Push the plate to the front of the stove`: the plan's push step is a push skill, not a pick (the plate
+/// fits neither between the fingers nor as a rim), and the plate slides into the region.
+#[test]
+fn the_plate_is_pushed_to_the_front_of_the_stove() {
+    use probeact_eval::policy::expert::scene::{skills_for, Skill};
+    let env = Env::new(
+        &DataPaths::from_env(),
+        Suite::Goal,
+        "push_the_plate_to_the_front_of_the_stove",
+        EnvConfig::default(),
+    )
+    .unwrap();
+    let skills = skills_for(&env, &env.goal_atoms()).unwrap();
+    let [Skill::Push { object, site, atom }] = skills.as_slice() else {
+        panic!("{skills:?}");
+    };
+    assert_eq!(
+        (object.as_str(), site.as_str(), *atom),
+        ("plate_1", "main_table_stove_front_region", 0)
+    );
+    let (o, _) = run("push_the_plate_to_the_front_of_the_stove", 0);
     assert!(o.success, "{o:?}");
 }
 

@@ -15,7 +15,9 @@
 //! [`fixture`] skills: handle or knob fin and motion direction come from the joint (`xaxis`, `xanchor`, range)
 //! and the moving body's collision boxes, the stop from LIBERO's own threshold; `In(a, drawer region)` first
 //! opens the drawer ([`scene::skills_for`]); `Close` of a drawer pushes it shut with the closed fingers, the
-//! hand pitched 45° (`articulate`).
+//! hand pitched 45° (`articulate`). An `On(a, region)` atom that the instruction's plan reads as a push
+//! (`push the plate to the front of the stove`) is the push skill (`push`): the closed fingers slide the
+//! object there without lifting it, from inside a dish against its far wall, else from behind.
 //!
 //! The goal atoms are worked through in the order of the instruction's plan ([`order`], from
 //! `probeact_taskparse`), so `put the bowl in the bottom drawer and close it` closes the drawer last although
@@ -31,6 +33,7 @@ pub mod fixture;
 pub mod geometry;
 pub mod grasp;
 pub mod order;
+mod push;
 pub mod scene;
 mod world;
 
@@ -75,6 +78,7 @@ pub struct ScriptedExpert {
     bias: Vector3<f64>,
     faulted: bool,
     fixture: Option<articulate::FixtureHold>,
+    push_hold: Option<push::PushHold>,
     trap: TrapState,
 }
 
@@ -116,6 +120,7 @@ impl ScriptedExpert {
             bias: Vector3::zeros(),
             faulted: false,
             fixture: None,
+            push_hold: None,
             trap: TrapState::default(),
         }
     }
@@ -225,6 +230,7 @@ impl ScriptedExpert {
         self.held = None;
         self.grasp = None;
         self.fixture = None;
+        self.push_hold = None;
         self.goto(if self.attempts >= self.config.max_attempts {
             Phase::Done
         } else {
@@ -237,6 +243,7 @@ impl ScriptedExpert {
         self.current += 1;
         self.attempts = 0;
         self.fixture = None;
+        self.push_hold = None;
         self.trap = TrapState {
             escapes: self.trap.escapes,
             ..TrapState::default()
@@ -284,6 +291,9 @@ impl ScriptedExpert {
             } => (object, target, atom),
             Skill::Articulate(a) => {
                 return self.articulate(env, obs, ee, r_cur, r_ref, settled, fingers_still, &a)
+            }
+            Skill::Push { object, site, atom } => {
+                return self.push(env, ee, r_cur, r_ref, settled, &object, &site, atom)
             }
         };
         let cfg = self.config.clone();

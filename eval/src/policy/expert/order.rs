@@ -63,16 +63,11 @@ fn overlap(phrase: &str, name: &str) -> f64 {
     hits as f64 / words.len() as f64
 }
 
-/// Indices into `goal` in the order the expert should achieve them: by `plan` when there is one (see the
-/// module docs), else the file's order; then [`closes_last`] with `belongs`.
-pub fn atom_order(
-    plan: Option<&Plan>,
-    goal: &[Atom],
-    belongs: impl Fn(&str, &str) -> bool,
-) -> Vec<usize> {
-    let mut rank: Vec<(usize, usize)> = Vec::with_capacity(goal.len());
+/// For each atom of `goal`, the index of the plan step it is matched to (see the module docs), if any.
+fn matched_steps(plan: Option<&Plan>, goal: &[Atom]) -> Vec<Option<usize>> {
     let mut used = vec![false; plan.map_or(0, |p| p.steps.len())];
-    for (k, a) in goal.iter().enumerate() {
+    let mut out = Vec::with_capacity(goal.len());
+    for a in goal {
         let step = plan.and_then(|p| {
             let kind = atom_kind(&a.predicate)?;
             let arg = a.args.first()?;
@@ -91,11 +86,39 @@ pub fn atom_order(
         if let Some(i) = step {
             used[i] = true;
         }
-        rank.push((step.unwrap_or(usize::MAX), k));
+        out.push(step);
     }
+    out
+}
+
+/// Indices into `goal` in the order the expert should achieve them: by `plan` when there is one (see the
+/// module docs), else the file's order; then [`closes_last`] with `belongs`.
+pub fn atom_order(
+    plan: Option<&Plan>,
+    goal: &[Atom],
+    belongs: impl Fn(&str, &str) -> bool,
+) -> Vec<usize> {
+    let mut rank: Vec<(usize, usize)> = matched_steps(plan, goal)
+        .into_iter()
+        .enumerate()
+        .map(|(k, step)| (step.unwrap_or(usize::MAX), k))
+        .collect();
     rank.sort();
     let order: Vec<usize> = rank.into_iter().map(|(_, k)| k).collect();
     closes_last(order, goal, belongs)
+}
+
+/// For each atom of `goal`, whether the plan step it is matched to is a [`Step::Push`] (the object slides
+/// there, it is not carried: `push the plate to the front of the stove`).
+pub fn pushed_atoms(plan: Option<&Plan>, goal: &[Atom]) -> Vec<bool> {
+    let steps = plan.map_or(&[][..], |p| p.steps.as_slice());
+    matched_steps(plan, goal)
+        .into_iter()
+        .map(|i| {
+            i.and_then(|i| steps.get(i))
+                .is_some_and(|s| matches!(s, Step::Push { .. }))
+        })
+        .collect()
 }
 
 /// `order` with every `Close`/`TurnOff` atom of a fixture moved after the last `On`/`In` atom whose place is
@@ -220,5 +243,25 @@ mod tests {
         ];
         assert_eq!(atom_order(None, &goal, region_of), [0, 1]);
         assert_eq!(atom_order(None, &[], region_of), Vec::<usize>::new());
+    }
+
+    #[test]
+    fn a_push_step_marks_its_atom_pushed() {
+        let goal = [atom("on", &["plate_1", "main_table_stove_front_region"])];
+        let plan = probeact_taskparse::parse("Push the plate to the front of the stove").unwrap();
+        assert_eq!(pushed_atoms(Some(&plan), &goal), [true]);
+        let plan = probeact_taskparse::parse("put the plate on the stove").unwrap();
+        assert_eq!(pushed_atoms(Some(&plan), &goal), [false]);
+        assert_eq!(pushed_atoms(None, &goal), [false]);
+        // Of two atoms only the one the push step names.
+        let goal = [
+            atom("on", &["akita_black_bowl_1", "plate_1"]),
+            atom("on", &["plate_1", "main_table_stove_front_region"]),
+        ];
+        let plan = probeact_taskparse::parse(
+            "put the black bowl on the plate and push the plate to the front of the stove",
+        )
+        .unwrap();
+        assert_eq!(pushed_atoms(Some(&plan), &goal), [false, true]);
     }
 }

@@ -34,6 +34,15 @@ pub enum Skill {
     },
     /// Drive a fixture joint past LIBERO's threshold (open or close a drawer, turn a knob).
     Articulate(Articulation),
+    /// Slide `object` along its support into region `site` without lifting it (a `Push` step of the plan).
+    Push {
+        /// The BDDL instance pushed.
+        object: String,
+        /// The region site it must end up in.
+        site: String,
+        /// Index of the goal atom it achieves.
+        atom: usize,
+    },
 }
 
 fn unsupported(a: &Atom) -> EvalError {
@@ -75,12 +84,13 @@ fn belongs(env: &Env, place: &str, fixture: &str) -> bool {
 }
 
 /// The skills for a task's goal atoms, in the order of the instruction's plan ([`order::atom_order`]; the
-/// BDDL order where the instruction does not parse). `In(a, site)` with a site that moves with a closed
-/// drawer is preceded by opening the drawer; `Close`/`TurnOff` (every joint must pass) gives one skill per
+/// BDDL order where the instruction does not parse). `On(a, region)` that the plan reads as a push is a
+/// [`Skill::Push`]; `In(a, site)` with a site that moves with a closed drawer is preceded by opening the drawer; `Close`/`TurnOff` (every joint must pass) gives one skill per
 /// joint, `Open`/`TurnOn` (any joint) one for the first.
 pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
     let plan = probeact_taskparse::parse(&env.problem.language).ok();
     let order = order::atom_order(plan.as_ref(), goal, |p, f| belongs(env, p, f));
+    let pushed = order::pushed_atoms(plan.as_ref(), goal);
     let mut skills = Vec::new();
     for k in order {
         let Some(a) = goal.get(k) else { continue };
@@ -113,6 +123,14 @@ pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
         };
         if !env.problem.is_object(object) {
             return Err(unsupported(a));
+        }
+        if let (true, PlaceTarget::OnSite(site)) = (pushed.get(k) == Some(&true), &target) {
+            skills.push(Skill::Push {
+                object: object.clone(),
+                site: site.clone(),
+                atom: k,
+            });
+            continue;
         }
         if let PlaceTarget::InSite(site) = &target {
             // A drawer's region is inside the cabinet until the drawer is open.
