@@ -759,3 +759,25 @@ fn what_it_is_time_for_introduces_the_command_after_it() {
         [pp("bowl", "plate", Relation::On)]
     );
 }
+
+#[test]
+fn smaller_words_of_the_fourth_pass() {
+    // `is looking empty` is a predicate, so `it` is the basket.
+    assert_eq!(
+        steps("The basket is looking empty could you fill it with the soup"),
+        [pp("soup", "basket", Relation::In)]
+    );
+    assert_eq!(
+        steps("tuck the napkin in the drawer"),
+        [pp("napkin", "drawer", Relation::In)]
+    );
+    assert_eq!(
+        steps("pick up the bowl dividing the plate and the mug and put it in the basket"),
+        [pp("bowl dividing plate and mug", "basket", Relation::In)]
+    );
+    // `too` is no word of a phrase.
+    assert_eq!(
+        steps("put the butter in the basket too"),
+        [pp("butter", "basket", Relation::In)]
+    );
+}
