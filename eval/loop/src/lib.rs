@@ -23,8 +23,8 @@ pub mod policy;
 pub mod remote;
 
 pub use episode::{
-    run_episode, Chain, ChainRun, Environment, Episode, EpisodeConfig, Observer, OracleNoise,
-    PerceptionSource, StepView,
+    plan_subtasks, run_episode, subtasks_of, Chain, ChainRun, Environment, Episode, EpisodeConfig,
+    Observer, OracleNoise, PerceptionSource, StepView,
 };
 pub use error::{check_finite, BoxError, LoopError, PolicyError};
 pub use intervention::{

@@ -209,17 +209,7 @@ pub struct EpisodeRecord {
     pub liberoplus: Option<LiberoPlusRecord>,
 }
 
-/// The number of (pick, place) subtasks in `instruction`, and the parse error when it had to fall back.
-///
-/// A parsed plan counts its pick-place pairs (none for `open the drawer`). An instruction the parser cannot
-/// read falls back to one subtask, the whole instruction, with the error's text, so a failed parse is never
-/// silently an episode with nothing to do.
-pub fn plan_subtasks(instruction: &str) -> (usize, Option<String>) {
-    match probeact_taskparse::parse(instruction) {
-        Ok(plan) => (plan.pick_place_pairs().len(), None),
-        Err(e) => (1, Some(e.to_string())),
-    }
-}
+pub use probeact_loop::plan_subtasks;
 
 /// How a LIBERO-plus variant ran (issue 18).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]

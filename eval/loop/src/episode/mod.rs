@@ -234,6 +234,8 @@ pub struct Episode {
     pub chain_us: f64,
     /// Subtasks the chain was reset to.
     pub subtasks: usize,
+    /// Why the instruction's plan fell back to one subtask ([`plan_subtasks`]), if it did.
+    pub plan_fallback: Option<String>,
     /// Why the episode stopped early, if it did.
     pub error: Option<LoopError>,
 }
@@ -251,13 +253,24 @@ impl Episode {
     }
 }
 
-/// Subtasks of an instruction for the chain: `taskparse`'s pick-and-place pairs, at least the privileged
-/// world's pick count when one is known.
+/// The number of (pick, place) subtasks in `instruction`, and the parse error when it had to fall back.
+///
+/// A parsed plan counts its pick-place pairs (none for `open the drawer`). An instruction the parser cannot
+/// read falls back to one subtask, the whole instruction, with the error's text, so a failed parse is never
+/// silently an episode with nothing to do.
+pub fn plan_subtasks(instruction: &str) -> (usize, Option<String>) {
+    match probeact_taskparse::parse(instruction) {
+        Ok(plan) => (plan.pick_place_pairs().len(), None),
+        Err(e) => (1, Some(e.to_string())),
+    }
+}
+
+/// Subtasks of an instruction for the chain: [`plan_subtasks`]'s count (one for an instruction the parser
+/// cannot read), at least the privileged world's pick count when one is known.
 pub fn subtasks_of(instruction: &str, privileged: Option<&dyn Privileged>) -> usize {
-    let parsed = probeact_taskparse::parse(instruction)
-        .map(|p| p.pick_place_pairs().len())
-        .unwrap_or(0);
-    parsed.max(privileged.map_or(0, |p| p.pick_count()))
+    plan_subtasks(instruction)
+        .0
+        .max(privileged.map_or(0, |p| p.pick_count()))
 }
 
 /// Runs one episode of `env` (already reset) with `policy`, the chain if given, and `observer`.
@@ -275,6 +288,7 @@ pub fn run_episode<E: Environment>(
         policy_us: 0.0,
         chain_us: 0.0,
         subtasks: 0,
+        plan_fallback: None,
         error: None,
     };
     let mut timing = Timing::default();
@@ -332,6 +346,7 @@ fn body<E: Environment>(
         env.step(&WAIT_ACTION).map_err(LoopError::env)?;
     }
     let instruction = env.observe().instruction.to_string();
+    ep.plan_fallback = plan_subtasks(&instruction).1;
     ep.subtasks = subtasks_of(&instruction, env.privileged());
     if let Some(c) = chain.as_mut() {
         c.chain.reset(ep.subtasks);

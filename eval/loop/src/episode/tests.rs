@@ -13,6 +13,7 @@ struct Counter {
     goal: usize,
     fail_at: Option<usize>,
     proprio: [f64; 1],
+    instruction: &'static str,
 }
 
 #[derive(Debug)]
@@ -35,7 +36,7 @@ impl Environment for Counter {
             proprio: &self.proprio,
             ee: Point3::new(0.0, 0.0, 0.3),
             gripper_width: 0.08,
-            instruction: "pick up the bowl and place it on the plate",
+            instruction: self.instruction,
             step: 99,
         }
     }
@@ -56,7 +57,39 @@ fn counter(goal: usize) -> Counter {
         goal,
         fail_at: None,
         proprio: [0.0],
+        instruction: "pick up the bowl and place it on the plate",
     }
+}
+
+/// Regression (issue 20): an instruction the parser cannot read made `subtasks_of` 0, an episode with nothing
+/// to do; it falls back to one subtask, and the episode says why, as the benchmark record does.
+#[test]
+fn regression_an_unreadable_instruction_is_one_subtask_with_the_reason() {
+    assert_eq!(
+        plan_subtasks("pick up the bowl and place it on the plate"),
+        (1, None)
+    );
+    assert_eq!(
+        plan_subtasks("open the top drawer of the cabinet"),
+        (0, None)
+    );
+    let (n, why) = plan_subtasks("");
+    assert_eq!(n, 1);
+    assert!(why.is_some_and(|w| !w.is_empty()));
+    assert_eq!(subtasks_of("", None), 1);
+    let mut env = Counter {
+        instruction: "",
+        ..counter(2)
+    };
+    let mut p = ConstantPolicy {
+        chunk: vec![MOVE; 2],
+    };
+    let ep = run_episode(&mut env, &mut p, None, &EpisodeConfig::default(), &mut ());
+    assert_eq!(ep.subtasks, 1);
+    assert!(ep.plan_fallback.is_some());
+    let mut env = counter(2);
+    let ep = run_episode(&mut env, &mut p, None, &EpisodeConfig::default(), &mut ());
+    assert_eq!((ep.subtasks, ep.plan_fallback), (1, None));
 }
 
 /// Counts queries and steps, and checks the step index the policy sees.
