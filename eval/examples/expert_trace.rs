@@ -35,6 +35,22 @@ impl Policy for Traced {
             return Ok(out);
         };
         let state = env.observation();
+        // `SHAPE_AT=STEP:NAME` prints the collision boxes of instance NAME at action STEP.
+        if let Some((at, name)) = std::env::var("SHAPE_AT").ok().and_then(|v| {
+            v.split_once(':')
+                .map(|(a, n)| (a.parse::<usize>().ok(), n.to_string()))
+        }) {
+            if at == Some(self.step) {
+                if let Ok(s) = probeact_eval::policy::expert::scene::instance(env, &name) {
+                    for b in &s.shape.boxes {
+                        println!(
+                            "  {name} centre {:.4?} half {:.4?} rot {:.3?}",
+                            b.center, b.half, b.rot
+                        );
+                    }
+                }
+            }
+        }
         if self.last != Some(phase) || self.all {
             if self.all {
                 println!("     q {:.3?}", state.arm_qpos);

@@ -8,13 +8,11 @@ use probeact_eval::policy::expert::ScriptedExpert;
 use probeact_sim_libero::{DataPaths, Env, EnvConfig, Suite};
 
 fn run(task: &str, init: usize) -> (probeact_eval::EpisodeOutcome, bool) {
-    let mut env = Env::new(
-        &DataPaths::from_env(),
-        Suite::Goal,
-        task,
-        EnvConfig::default(),
-    )
-    .unwrap();
+    run_in(Suite::Goal, task, init)
+}
+
+fn run_in(suite: Suite, task: &str, init: usize) -> (probeact_eval::EpisodeOutcome, bool) {
+    let mut env = Env::new(&DataPaths::from_env(), suite, task, EnvConfig::default()).unwrap();
     let mut expert = ScriptedExpert::default();
     let seed = episode_seed(7, env.task.index, init);
     let mut moved = false;

@@ -4,7 +4,7 @@
 
 use super::geometry::Shape;
 use super::scene::InstanceState;
-use nalgebra::{Point3, Rotation2, Vector2};
+use nalgebra::{Point3, Rotation2, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// Grasp geometry options (metres, radians).
@@ -143,8 +143,18 @@ fn room(
 ) -> f64 {
     let fingers =
         finger_room(obstacles, xy + c * reach, z).min(finger_room(obstacles, xy - c * reach, z));
-    let palm = z + hand.bottom - hand.top_under(obstacles, xy, c);
-    fingers.min(palm)
+    fingers.min(palm_room(obstacles, hand, xy, c, z))
+}
+
+/// The palm's height above the obstacles under it, with the grip site at `xy`, `z` and closing axis `c`.
+fn palm_room(
+    obstacles: &[&Shape],
+    hand: &HandBox,
+    xy: Vector2<f64>,
+    c: Vector2<f64>,
+    z: f64,
+) -> f64 {
+    z + hand.bottom - hand.top_under(obstacles, xy, c)
 }
 
 fn consider(best: &mut Option<(f64, Grasp)>, score: f64, g: Grasp) {
@@ -165,12 +175,22 @@ fn yaws(step: f64) -> Vec<f64> {
     v
 }
 
-/// The grasp for `obj` given the reference closing axis `c0` (unit, horizontal, world), the hand, and the
-/// other instances' shapes; `None` if the object has no collision geometry.
-///
-/// Whole grasps are tried first (at every yaw where the object fits between the fingers), then rim grasps;
-/// each candidate is scored by the gripper's room (capped at 4 cm, where more stops mattering) less a cost for
-/// turning the wrist.
+/// Where a grasped object will be let go, for [`plan_for`]: the hand's room over what stands there counts as
+/// much as its room at the pick.
+#[derive(Debug, Clone, Copy)]
+pub struct PlaceCheck<'a> {
+    /// How the grip site moves from the pick to the release (the object's origin to its place, its bottom to
+    /// the release height).
+    pub shift: Vector3<f64>,
+    /// What stands around the place (not the target itself: a container's rim is the lower phase's concern).
+    pub obstacles: &'a [&'a Shape],
+}
+
+/// How much the palm may lack over what stands at the place, metres: the lower phase keeps the palm 1 cm
+/// above whatever is under it and lets go from there, and a drop of 2-3 cm is harmless.
+pub const PLACE_SLACK: f64 = 0.03;
+
+/// [`plan_for`] without a place.
 pub fn plan(
     obj: &InstanceState,
     c0: Vector2<f64>,
@@ -178,6 +198,41 @@ pub fn plan(
     obstacles: &[&Shape],
     cfg: &GraspConfig,
 ) -> Option<Grasp> {
+    plan_for(obj, c0, hand, obstacles, cfg, None)
+}
+
+/// The grasp for `obj` given the reference closing axis `c0` (unit, horizontal, world), the hand, the
+/// other instances' shapes and, if known, the place it goes to; `None` if the object has no collision
+/// geometry.
+///
+/// Whole grasps are tried first (at every yaw where the object fits between the fingers), then rim grasps;
+/// each candidate is scored by the gripper's room (capped at 4 cm, where more stops mattering) less a cost for
+/// turning the wrist. With a `place`, the room is the lesser of the room at the pick and the palm's room over
+/// what stands at the place: a bowl held by the wall nearest a cabinet cannot be lowered onto a plate in
+/// front of it, the palm's 20 cm length meeting the cabinet's handles (libero_goal task 8, 2026-12-21).
+pub fn plan_for(
+    obj: &InstanceState,
+    c0: Vector2<f64>,
+    hand: &HandBox,
+    obstacles: &[&Shape],
+    cfg: &GraspConfig,
+    place: Option<PlaceCheck<'_>>,
+) -> Option<Grasp> {
+    let room = |obstacles: &[&Shape],
+                hand: &HandBox,
+                xy: Vector2<f64>,
+                c: Vector2<f64>,
+                z: f64,
+                reach: f64| {
+        let r = room(obstacles, hand, xy, c, z, reach);
+        match &place {
+            Some(p) => {
+                let at_place = palm_room(p.obstacles, hand, xy + p.shift.xy(), c, z + p.shift.z);
+                r.min(at_place + PLACE_SLACK)
+            }
+            None => r,
+        }
+    };
     let (lo, hi) = obj.shape.bounds()?;
     let (bottom, top) = (lo.z, hi.z);
     let pts: Vec<Vector2<f64>> = obj
@@ -349,5 +404,42 @@ mod tests {
         assert!(g.point.y < -0.04, "{:?}", g.point);
         assert!(g.point.x.abs() < 1e-6 && g.yaw == 0.0);
         let _ = Matrix3::<f64>::identity();
+    }
+
+    /// libero_goal task 8 (bowl on the plate), 2026-12-21: the bowl was taken by the wall nearest the cabinet,
+    /// and over the plate the palm's 20 cm length met the cabinet's handles, so the bowl could not be lowered
+    /// and was let go 12 cm up (5/10). The palm's room at the place now counts.
+    #[test]
+    fn regression_the_palm_has_room_at_the_place_too() {
+        let mut boxes: Vec<Obb> = (0..16)
+            .map(|k| {
+                let a = f64::from(k) * std::f64::consts::TAU / 16.0;
+                boxed(
+                    [0.047 * a.cos(), 0.047 * a.sin(), 0.035],
+                    [0.0013, 0.01, 0.018],
+                    a,
+                )
+            })
+            .collect();
+        boxes.push(boxed([0.0, 0.0, 0.005], [0.03, 0.03, 0.004], 0.0));
+        let bowl = inst(boxes);
+        let (hand, cfg) = (HandBox::default(), GraspConfig::default());
+        // Nothing around the pick: the +y wall, no turn.
+        let g = plan(&bowl, Vector2::y(), &hand, &[], &cfg).unwrap();
+        assert!(g.point.y > 0.04 && g.yaw == 0.0, "{g:?}");
+        // The place is 30 cm along x, and a cabinet stands 10-20 cm on its +y side, 30 cm tall.
+        let cabinet = Shape {
+            boxes: vec![boxed([0.3, 0.15, 0.15], [0.1, 0.05, 0.15], 0.0)],
+        };
+        let place = PlaceCheck {
+            shift: Vector3::new(0.3, 0.0, 0.0),
+            obstacles: &[&cabinet],
+        };
+        let g = plan_for(&bowl, Vector2::y(), &hand, &[], &cfg, Some(place)).unwrap();
+        // The palm (10 cm each way along the closing axis, 3 cm across) stays clear of y >= 0.1 at the place.
+        let c = Rotation2::new(g.yaw) * Vector2::y();
+        let across = Vector2::new(-c.y, c.x);
+        let reach = (c * hand.half_along).y.abs() + (across * hand.half_across).y.abs();
+        assert!(g.point.y + reach < 0.1, "{g:?}");
     }
 }

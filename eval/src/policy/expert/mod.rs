@@ -24,6 +24,11 @@
 //! its BDDL goal lists `Close` first. `On(a, region)` goes to the region's centre, or to the free spot nearest
 //! it when something already stands there (the second moka pot on the stove).
 //!
+//! The grasp is chosen for the place too ([`grasp::plan_for`]): the palm must have room over what stands
+//! where the object is let go, not only at the pick. The approach goes over what stands on its way
+//! (`world::travel_waypoint`) instead of straight down to the pre-grasp point, and a drop that leaves the
+//! object where it was going counts as done.
+//!
 //! Measured success per suite and task, libero_goal's fixture tasks included, is in `eval/README.md`.
 
 mod articulate;
@@ -317,7 +322,22 @@ impl ScriptedExpert {
                     Vector2::y()
                 };
                 let hand = *self.hand.get_or_insert_with(|| hand_box(env));
-                let Some(mut g) = grasp::plan(&obj, c0, &hand, &shapes, &cfg.grasp) else {
+                let around: Vec<&Shape> = others
+                    .iter()
+                    .filter(|(n, _)| *n != target_name)
+                    .map(|(_, s)| &s.shape)
+                    .collect();
+                let place = grasp::PlaceCheck {
+                    shift: Vector3::new(
+                        place_xy.x - obj.pos.x,
+                        place_xy.y - obj.pos.y,
+                        surface + cfg.release_gap - obj.bottom(),
+                    ),
+                    obstacles: &around,
+                };
+                let Some(mut g) =
+                    grasp::plan_for(&obj, c0, &hand, &shapes, &cfg.grasp, Some(place))
+                else {
                     let why = if obj.shape.is_empty() {
                         "which has no collision geometry"
                     } else {
@@ -348,12 +368,23 @@ impl ScriptedExpert {
             Phase::Approach => {
                 let g = self.grasp_point(&obj);
                 let pre = g + Vector3::z() * cfg.approach_height;
-                // Rise before travelling when low, so the open fingers do not sweep through other objects.
-                let wp = if ee.z < pre.z - 0.02 && (ee.xy() - pre.xy()).norm() > 0.02 {
-                    Point3::new(ee.x, ee.y, pre.z)
-                } else {
-                    pre
+                // Rise before travelling when low, and over what stands on the way, so the open fingers do
+                // not sweep through other objects.
+                let others = scene::others(env, &[object.as_str()])?;
+                let shapes: Vec<&Shape> = others.iter().map(|(_, s)| &s.shape).collect();
+                let hand = *self.hand.get_or_insert_with(|| hand_box(env));
+                let c = r_cur
+                    .column(0)
+                    .xy()
+                    .try_normalize(1e-6)
+                    .unwrap_or_else(Vector2::y);
+                // The open fingers' span (the palm above them is the lift's and the place's concern).
+                let fingers = HandBox {
+                    half_along: cfg.grasp.finger_reach,
+                    half_across: 0.01,
+                    bottom: hand.bottom,
                 };
+                let wp = world::travel_waypoint(&shapes, &fingers, c, ee, pre);
                 if self.trap_stalled(ee, wp) || (timed_out && self.trap_timed_out(ee, pre)) {
                     self.goto(Phase::Approach);
                     return Ok(self.hold(ee, r_cur, r_ref, -1.0));
@@ -523,12 +554,30 @@ impl ScriptedExpert {
                 if ((ee - up).norm() < cfg.pos_tol && self.phase_steps >= cfg.open_steps)
                     || timed_out
                 {
-                    self.goto(Phase::Plan);
+                    // An object dropped where it was going counts: pick it again and the next skill (the
+                    // drawer's close) never comes.
+                    if self.atom_holds(env, atom) {
+                        self.next_skill();
+                    } else {
+                        self.goto(Phase::Plan);
+                    }
                 }
                 Ok(self.action(ee, up, cfg.slow, r_cur, r_ref, -1.0))
             }
-            Phase::Done => Ok(self.hold(ee, r_cur, r_ref, -1.0)),
+            Phase::Done => {
+                // Out of attempts, but the last drop landed it: on to the next skill.
+                if self.atom_holds(env, atom) {
+                    self.next_skill();
+                }
+                Ok(self.hold(ee, r_cur, r_ref, -1.0))
+            }
         }
+    }
+
+    /// Whether goal atom `atom` holds now and the expert may go on (never after a deliberate fault, which
+    /// ends the episode's work).
+    fn atom_holds(&self, env: &Env, atom: usize) -> bool {
+        !self.faulted && env.atoms().get(atom).copied().unwrap_or(false)
     }
 
     fn grasp_point(&self, obj: &scene::InstanceState) -> Point3<f64> {
@@ -609,5 +658,76 @@ impl Policy for ScriptedExpert {
 
     fn reset(&mut self) {
         *self = Self::new(self.config.clone());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use mujoco_rs::prelude::*;
+    use probeact_sim_libero::{DataPaths, EnvConfig, Suite};
+
+    /// Seen on libero_10 task 3 (init 3, 2026-12-21, with a variant of the approach not kept): the bowl
+    /// slipped from the fingers over the open drawer and fell into it, which the expert took for a failed
+    /// grasp; it picked the bowl out of the drawer again, ran out of attempts and never pushed the drawer
+    /// shut. A drop that leaves the object where it was going now counts as done. Here the bowl is put into
+    /// the drawer's region while the expert recovers from a drop: it must go on to the next skill.
+    #[test]
+    fn regression_a_drop_that_lands_on_target_counts_as_done() {
+        let mut env = Env::new(
+            &DataPaths::from_env(),
+            Suite::Ten,
+            "KITCHEN_SCENE4_put_the_black_bowl_in_the_bottom_drawer_of_the_cabinet_and_close_it",
+            EnvConfig::default(),
+        )
+        .unwrap();
+        env.reset(0, crate::episode::episode_seed(7, env.task.index, 0))
+            .unwrap();
+        let skills = scene::skills_for(&env, &env.goal_atoms()).unwrap();
+        let (pick, atom) = skills
+            .iter()
+            .enumerate()
+            .find_map(|(i, s)| match s {
+                Skill::PickPlace { atom, .. } => Some((i, *atom)),
+                _ => None,
+            })
+            .unwrap();
+        assert!(!env.atoms()[atom]);
+        // The bowl's origin into the (closed) drawer's region: `In` holds on position alone.
+        let site = scene::site(&env, "white_cabinet_1_bottom_region").unwrap();
+        let m = env.model();
+        let j = m
+            .name_to_id(MjtObjBase::mjOBJ_JOINT, "akita_black_bowl_1_joint0")
+            .unwrap();
+        let adr = usize::try_from(m.jnt_qposadr()[j]).unwrap();
+        let d = env.data();
+        let mut row = vec![d.time()];
+        row.extend_from_slice(d.qpos());
+        row.extend_from_slice(d.qvel());
+        for k in 0..3 {
+            row[1 + adr + k] = site.pos[k];
+        }
+        env.set_state(&row).unwrap();
+        assert!(env.atoms()[atom]);
+        let mut expert = ScriptedExpert {
+            skills: Some(skills.clone()),
+            current: pick,
+            phase: Phase::Recover,
+            phase_steps: ExpertConfig::default().phase_timeout + 1,
+            ..Default::default()
+        };
+        expert.step(&env, &env.observation()).unwrap();
+        assert_eq!(expert.skill_index(), pick + 1);
+        assert_eq!(expert.phase(), Phase::Plan);
+        // Out of attempts, the same.
+        let mut expert = ScriptedExpert {
+            skills: Some(skills),
+            current: pick,
+            phase: Phase::Done,
+            ..Default::default()
+        };
+        expert.step(&env, &env.observation()).unwrap();
+        assert_eq!(expert.skill_index(), pick + 1);
     }
 }

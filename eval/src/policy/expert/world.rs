@@ -187,6 +187,49 @@ pub(super) fn corridor_top(
     top
 }
 
+/// Least height of the grip site over anything under the hand while the approach travels (the fingertips
+/// hang 1 cm below it: 2 cm of air), metres.
+pub(super) const TRAVEL_CLEARANCE: f64 = 0.03;
+
+/// The approach's next waypoint from `ee` towards the pre-grasp point `pre`, the hand's closing axis `c`.
+/// Straight there (rising first when below it), unless the hand would pass less than [`TRAVEL_CLEARANCE`]
+/// over something of `shapes` in the first 80 % of the way (the last part is the neighbourhood of the
+/// object, which the descent meets anyway): then up to a height that clears the way, across at it, and
+/// down onto `pre`. Going straight from above the basket to the next object, the open fingers caught the
+/// basket's rim and dragged it, spilling the can already in it (libero_10 task 7 init 0, 2026-12-21).
+pub(super) fn travel_waypoint(
+    shapes: &[&Shape],
+    hand: &HandBox,
+    c: Vector2<f64>,
+    ee: Point3<f64>,
+    pre: Point3<f64>,
+) -> Point3<f64> {
+    if (ee.xy() - pre.xy()).norm() <= 0.02 {
+        return pre;
+    }
+    let mut cruise = pre.z;
+    let mut low = false;
+    for k in 0..=8 {
+        let t = f64::from(k) / 10.0;
+        let p = ee.xy().coords + (pre.xy() - ee.xy()) * t;
+        let need = hand.top_under(shapes, p, c) + TRAVEL_CLEARANCE;
+        low |= ee.z + (pre.z - ee.z) * t < need;
+        cruise = cruise.max(need);
+    }
+    if !low {
+        return if ee.z < pre.z - 0.02 {
+            Point3::new(ee.x, ee.y, pre.z)
+        } else {
+            pre
+        };
+    }
+    if ee.z < cruise - 0.01 {
+        Point3::new(ee.x, ee.y, cruise)
+    } else {
+        Point3::new(pre.x, pre.y, cruise)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
@@ -235,5 +278,39 @@ mod tests {
         });
         assert!((r.x + 0.075).abs() < 1e-9, "{r}");
         assert!((room_at(&[&big], r) - 0.025).abs() < 1e-9, "{r}");
+    }
+
+    #[test]
+    /// libero_10 task 7 init 0, 2026-12-21: going straight from above the basket to the cream cheese, the open
+    /// fingers caught the basket's rim and dragged it, spilling the soup already in it.
+    fn regression_the_approach_goes_over_the_basket_rim() {
+        let hand = HandBox::default();
+        let pre = Point3::new(0.4, 0.0, 0.55);
+        // Nothing on the way: straight to the pre-grasp point, or straight up first when below it.
+        let ee = Point3::new(0.0, 0.0, 0.60);
+        assert_eq!(travel_waypoint(&[], &hand, Vector2::y(), ee, pre), pre);
+        let low = Point3::new(0.0, 0.0, 0.50);
+        assert_eq!(
+            travel_waypoint(&[], &hand, Vector2::y(), low, pre),
+            Point3::new(0.0, 0.0, 0.55)
+        );
+        // A 60 cm tall basket rim halfway: up to 3 cm over it, across, then down.
+        let rim = Shape {
+            boxes: vec![Obb {
+                center: Point3::new(0.2, 0.0, 0.55),
+                rot: Matrix3::identity(),
+                half: Vector3::new(0.01, 0.1, 0.05),
+            }],
+        };
+        let wp = travel_waypoint(&[&rim], &hand, Vector2::y(), ee, pre);
+        assert!((wp - Point3::new(0.0, 0.0, 0.63)).norm() < 1e-9, "{wp}");
+        let high = Point3::new(0.0, 0.0, 0.63);
+        let wp = travel_waypoint(&[&rim], &hand, Vector2::y(), high, pre);
+        assert!((wp - Point3::new(0.4, 0.0, 0.63)).norm() < 1e-9, "{wp}");
+        let over = Point3::new(0.39, 0.0, 0.63);
+        assert_eq!(
+            travel_waypoint(&[&rim], &hand, Vector2::y(), over, pre),
+            pre
+        );
     }
 }
