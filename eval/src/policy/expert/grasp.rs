@@ -373,9 +373,8 @@ mod tests {
         assert!((g.point.z - 0.011).abs() < 1e-9);
     }
 
-    #[test]
-    fn ring_gets_a_rim_grasp_away_from_obstacles() {
-        // A ring of 16 thin wall boxes, radius 0.047, on a floor plate (a bowl).
+    /// A ring of 16 thin wall boxes, radius 0.047, on a floor plate: a bowl.
+    fn ring_bowl() -> InstanceState {
         let mut boxes: Vec<Obb> = (0..16)
             .map(|k| {
                 let a = f64::from(k) * std::f64::consts::TAU / 16.0;
@@ -387,7 +386,12 @@ mod tests {
             })
             .collect();
         boxes.push(boxed([0.0, 0.0, 0.005], [0.03, 0.03, 0.004], 0.0));
-        let bowl = inst(boxes);
+        inst(boxes)
+    }
+
+    #[test]
+    fn ring_gets_a_rim_grasp_away_from_obstacles() {
+        let bowl = ring_bowl();
         // An obstacle on the +y side: the grasp goes to −y (no turn needed).
         let wall = Shape {
             boxes: vec![boxed([0.0, 0.12, 0.03], [0.05, 0.01, 0.03], 0.0)],
@@ -411,18 +415,7 @@ mod tests {
     /// and was let go 12 cm up (5/10). The palm's room at the place now counts.
     #[test]
     fn regression_the_palm_has_room_at_the_place_too() {
-        let mut boxes: Vec<Obb> = (0..16)
-            .map(|k| {
-                let a = f64::from(k) * std::f64::consts::TAU / 16.0;
-                boxed(
-                    [0.047 * a.cos(), 0.047 * a.sin(), 0.035],
-                    [0.0013, 0.01, 0.018],
-                    a,
-                )
-            })
-            .collect();
-        boxes.push(boxed([0.0, 0.0, 0.005], [0.03, 0.03, 0.004], 0.0));
-        let bowl = inst(boxes);
+        let bowl = ring_bowl();
         let (hand, cfg) = (HandBox::default(), GraspConfig::default());
         // Nothing around the pick: the +y wall, no turn.
         let g = plan(&bowl, Vector2::y(), &hand, &[], &cfg).unwrap();
