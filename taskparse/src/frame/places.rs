@@ -78,9 +78,7 @@ pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        // (From the start of a preposition only: `next to the plate` is one phrase, not `to the plate`.)
-        let inside = i > 0 && prep_at(&words[i - 1..]).is_some_and(|p| p.len > 1);
-        if let Some(j) = place_end(&words, i).filter(|_| !inside) {
+        if let Some(j) = whole_place_end(&words, i) {
             last_place = Some(tokens[i..j].to_vec());
         }
         let opens = i == 0 || words[i - 1] == STOP;
@@ -132,6 +130,12 @@ pub(crate) fn there_as_place(tokens: Vec<String>) -> Vec<String> {
     out
 }
 
+/// [`place_end`] from the start of a preposition only: `next to the plate` is one phrase, not `to the plate`.
+fn whole_place_end(words: &[&str], i: usize) -> Option<usize> {
+    let inside = i > 0 && prep_at(&words[i - 1..]).is_some_and(|p| p.len > 1);
+    place_end(words, i).filter(|_| !inside)
+}
+
 /// Where the spatial phrase starting at `words[i]` ends: the preposition, then determiners and words up to what
 /// cannot be in a noun phrase; `None` when none starts there or it names no landmark.
 pub(super) fn place_end(words: &[&str], i: usize) -> Option<usize> {
@@ -167,8 +171,7 @@ pub(crate) fn pro_verb_placement(mut tokens: Vec<String>) -> Vec<String> {
     let mut i = 0;
     while i < tokens.len() {
         let words = strs(&tokens);
-        let inside = i > 0 && prep_at(&words[i - 1..]).is_some_and(|p| p.len > 1);
-        if let Some(j) = place_end(&words, i).filter(|_| !inside) {
+        if let Some(j) = whole_place_end(&words, i) {
             last_place = Some(tokens[i..j].to_vec());
             let mut k = i;
             while k > 0
