@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use crate::benchmark::combine::{combine, renderer_section, Combined};
+use crate::benchmark::header::RENDERER_FIELD;
 use crate::benchmark::EpisodeRecord;
 use crate::error::EvalError;
 use crate::report::{report_with, ReportOptions};
@@ -30,6 +31,53 @@ pub struct ReportArgs {
     /// rescued and broken episodes.
     #[arg(long)]
     pub videos: Option<PathBuf>,
+    /// The third arm: results files of the same run with `--oracle` in place of the probe (same manifest,
+    /// policy, chain and protocol; `--arms probeact` suffices). Set beside the method's pairs in two tables
+    /// (three arms, counterfactual attribution), never merged into them.
+    #[arg(long, num_args = 1..)]
+    pub oracle_results: Vec<PathBuf>,
+}
+
+/// The fingerprint fields in which the oracle arm's run may differ from the method's.
+const ORACLE_MAY_DIFFER: &[&str] = &["perception", "probe_sha256", "probe_layer", "arms"];
+
+/// Reads the oracle arm's files and checks they are the method's run with oracle perception.
+///
+/// # Errors
+/// As [`merge`]; [`EvalError::Format`] naming the first oracle file when either run has no results header,
+/// or when the fingerprints differ in anything but the perception, the probe and the arms (and, with
+/// `--mixed-renderers`, the renderer).
+pub fn oracle_records(
+    method: &Combined,
+    paths: &[PathBuf],
+    mixed_renderers: bool,
+) -> Result<Vec<EpisodeRecord>, EvalError> {
+    let Some(first) = paths.first() else {
+        return Ok(Vec::new());
+    };
+    let oracle = merge(paths, mixed_renderers)?;
+    let refuse = |reason: String| EvalError::Format {
+        path: first.clone(),
+        reason,
+    };
+    let (Some(ours), Some(theirs)) = (&method.header, &oracle.header) else {
+        return Err(refuse(
+            "the method's run or the oracle run has no results header, so nothing shows they are the same run"
+                .into(),
+        ));
+    };
+    let mut allowed = ORACLE_MAY_DIFFER.to_vec();
+    if mixed_renderers {
+        allowed.push(RENDERER_FIELD);
+    }
+    let fields = theirs.fingerprint.diff(&ours.fingerprint, &allowed);
+    if !fields.is_empty() {
+        return Err(refuse(format!(
+            "is not the method's run with oracle perception ({})",
+            fields.join("; ")
+        )));
+    }
+    Ok(oracle.records)
 }
 
 /// Reads one results file's records without changing it (a report reads, it does not write into its inputs).
@@ -54,11 +102,14 @@ pub fn merge(paths: &[PathBuf], mixed_renderers: bool) -> Result<Combined, EvalE
 /// # Errors
 /// As [`merge`] and [`report_with`].
 pub fn run(args: &ReportArgs) -> Result<String, EvalError> {
-    let records = merge(&args.results, args.mixed_renderers)?.records;
+    let method = merge(&args.results, args.mixed_renderers)?;
+    let oracle = oracle_records(&method, &args.oracle_results, args.mixed_renderers)?;
+    let records = method.records;
     let options = ReportOptions {
         table5: args.table5.clone(),
         notes: renderer_section(&records).unwrap_or_default(),
         videos: args.videos.clone(),
+        oracle,
         ..ReportOptions::default()
     };
     let summary = report_with(&records, &args.out, &options)?;
@@ -105,10 +156,15 @@ mod tests {
 
     /// A results file's text: a header, then the records.
     fn jsonl(rs: &[EpisodeRecord]) -> String {
+        jsonl_with(rs, sample_fingerprint())
+    }
+
+    /// [`jsonl`] with the given fingerprint.
+    fn jsonl_with(rs: &[EpisodeRecord], fingerprint: crate::benchmark::Fingerprint) -> String {
         let h = ResultsHeader {
             probeact_results: RESULTS_FORMAT,
             manifest: "m.json".into(),
-            fingerprint: sample_fingerprint(),
+            fingerprint,
             code: code_version(),
             renderers: Vec::new(),
         };
@@ -134,6 +190,7 @@ mod tests {
             table5: None,
             mixed_renderers: false,
             videos: None,
+            oracle_results: Vec::new(),
         };
         let md = run(&args).unwrap();
         assert!(
@@ -179,6 +236,69 @@ mod tests {
                 merge(std::slice::from_ref(&missing), false),
                 Err(EvalError::Io { .. })
             ) && !missing.exists()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn the_oracle_arm_must_be_the_method_run_with_oracle_perception() {
+        let dir = std::env::temp_dir().join(format!("probeact-cli-oracle-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut method_fp = sample_fingerprint();
+        method_fp.perception = PerceptionSource::Probe;
+        method_fp.probe_sha256 = Some("p".into());
+        method_fp.probe_layer = Some(6);
+        method_fp.arms = vec![Arm::Baseline, Arm::Probeact];
+        // Baseline 0/4, probe arm 1/4 (id 0), oracle arm 3/4 (ids 0-2).
+        let method: Vec<_> = (0..4)
+            .flat_map(|i| {
+                [
+                    synthetic(i, Arm::Baseline, false),
+                    synthetic(i, Arm::Probeact, i == 0),
+                ]
+            })
+            .collect();
+        let oracle: Vec<_> = (0..4)
+            .map(|i| EpisodeRecord {
+                perception: PerceptionSource::Oracle,
+                ..synthetic(i, Arm::Probeact, i < 3)
+            })
+            .collect();
+        let mut oracle_fp = sample_fingerprint();
+        oracle_fp.arms = vec![Arm::Probeact];
+        let (m, o, x) = (
+            dir.join("m.jsonl"),
+            dir.join("o.jsonl"),
+            dir.join("x.jsonl"),
+        );
+        std::fs::write(&m, jsonl_with(&method, method_fp.clone())).unwrap();
+        std::fs::write(&o, jsonl_with(&oracle, oracle_fp.clone())).unwrap();
+        let args = ReportArgs {
+            results: vec![m.clone()],
+            out: dir.join("out"),
+            table5: None,
+            mixed_renderers: false,
+            videos: None,
+            oracle_results: vec![o.clone()],
+        };
+        let md = run(&args).unwrap();
+        assert!(
+            md.contains("| total | 4 | 0.0 [0.0, 49.0] | 25.0 [4.6, 69.9] | 75.0 [30.1, 95.4] | 2 | 0 | 0.5000 |"),
+            "{md}"
+        );
+        // Another chain is another run: refused, naming the file and the field.
+        oracle_fp.intervention = serde_json::json!({"fsm": {"rho_enter": 0.2}, "r_safe": 0.05});
+        std::fs::write(&x, jsonl_with(&oracle, oracle_fp)).unwrap();
+        let e = run(&ReportArgs {
+            oracle_results: vec![x],
+            ..args
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("x.jsonl") && e.contains("intervention.fsm.rho_enter: 0.2 → 0.1"),
+            "{e}"
         );
         let _ = std::fs::remove_dir_all(&dir);
     }

@@ -7,6 +7,7 @@
 //! | [`success`] | Table 1 (success per category), Table 4 (steps), the episodes ProbeAct broke |
 //! | [`chain`] | Table 3 (probe vs endpoint), detections against ground truth, intervention size, overhead |
 //! | [`attribution`] | the link of the chain every ProbeAct failure is attributed to |
+//! | [`oracle`] | the third arm (ProbeAct with oracle perception, a second run) and the counterfactual |
 //! | [`table`] | [`Table`]: one set of cells as Markdown and CSV |
 //! | [`plot`], [`font`] | the PNG success plot |
 //! | [`svg`], [`html`] | `report.html`: the same tables, SVG plots (plotters), links to the videos |
@@ -18,6 +19,7 @@ pub mod attribution;
 pub mod chain;
 pub mod font;
 pub mod html;
+pub mod oracle;
 pub mod pairing;
 pub mod plot;
 pub mod stats;
@@ -27,6 +29,8 @@ pub mod table;
 
 #[cfg(test)]
 mod html_tests;
+#[cfg(test)]
+mod oracle_tests;
 #[cfg(test)]
 mod prop_tests;
 #[cfg(test)]
@@ -53,6 +57,9 @@ pub struct ReportOptions {
     /// The folder of `eval --videos` (default: `videos/` in the output folder, if there): `report.html` links
     /// the videos of rescued and broken episodes.
     pub videos: Option<PathBuf>,
+    /// Records of the oracle arm: a second run of the same episodes with `--oracle` (empty: none). Set beside
+    /// the method's pairs in two more tables ([`oracle`]), never merged into them.
+    pub oracle: Vec<EpisodeRecord>,
 }
 
 /// What [`report`] produced.
@@ -127,7 +134,7 @@ fn header(records: &[EpisodeRecord], paired: usize) -> String {
 ///
 /// # Errors
 /// [`EvalError::Config`] for no records, a duplicate (id, arm), arms of one id that are different episodes,
-/// mixed perception sources, or bad attribution thresholds; [`EvalError::NonFinite`] naming a record's
+/// mixed perception sources, bad attribution thresholds, or oracle records [`oracle::match_oracle`] refuses; [`EvalError::NonFinite`] naming a record's
 /// field; [`EvalError::Io`] on writing (or reading Table 5).
 pub fn report_with(
     records: &[EpisodeRecord],
@@ -151,7 +158,12 @@ pub fn report_with(
     let counts = success::category_counts(&paired);
     let levels = success::level_counts(&paired);
     let (attr, attr_eps) = attribution::attribution_tables(&paired, &options.attribution);
-    let tables = [
+    let three = if options.oracle.is_empty() {
+        None
+    } else {
+        Some(oracle::match_oracle(&paired, &options.oracle)?)
+    };
+    let mut tables = vec![
         success::table1(&paired, &counts),
         success::arm_table(&paired),
         success::level_table(&levels),
@@ -166,6 +178,10 @@ pub fn report_with(
         chain::overhead_table(&arms),
         chain::time_table(&arms),
     ];
+    if let Some(three) = &three {
+        tables.push(oracle::three_arm_table(three));
+        tables.push(oracle::counterfactual_table(three));
+    }
     std::fs::create_dir_all(out_dir).map_err(|source| EvalError::Io {
         path: out_dir.to_path_buf(),
         source,

@@ -114,6 +114,18 @@ fn check_finite(r: &EpisodeRecord) -> Result<(), EvalError> {
     }
 }
 
+/// Whether two records are of one episode: the manifest's fields always (suite, init, level, seed,
+/// category); the task index only when both ran (a record of an episode that could not start does not know
+/// it).
+#[must_use]
+pub fn same_episode(a: &EpisodeRecord, b: &EpisodeRecord) -> bool {
+    let ran = a.error.is_none() && b.error.is_none();
+    a.suite == b.suite
+        && (a.init, a.level, a.seed) == (b.init, b.level, b.seed)
+        && a.category == b.category
+        && (!ran || a.task_index == b.task_index)
+}
+
 /// Checks the records and pairs them.
 ///
 /// # Errors
@@ -166,14 +178,7 @@ pub fn pair(records: &[EpisodeRecord]) -> Result<Paired<'_>, EvalError> {
         let ex = out.excluded.entry(row(any).to_string()).or_default();
         match (b, p) {
             (Some(b), Some(p)) => {
-                // The manifest's fields always; the task index only when both arms ran (a record of an
-                // episode that could not start does not know it).
-                let ran = b.error.is_none() && p.error.is_none();
-                let same = (b.suite == p.suite)
-                    && (b.init, b.level, b.seed) == (p.init, p.level, p.seed)
-                    && b.category == p.category
-                    && (!ran || b.task_index == p.task_index);
-                if !same {
+                if !same_episode(b, p) {
                     return Err(config(format!(
                         "id {id}: the arms are different episodes (baseline {} task {} init {} {} L{} \
                          seed {}, probeact {} task {} init {} {} L{} seed {}); were two manifests merged?",

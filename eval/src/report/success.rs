@@ -132,7 +132,7 @@ pub fn level_table(counts: &[CategoryCounts]) -> Table {
     t
 }
 
-fn rate_ci(k: usize, n: usize) -> String {
+pub(crate) fn rate_ci(k: usize, n: usize) -> String {
     match wilson(k, n) {
         Some((l, h)) => format!("{} [{}, {}]", pct(k as f64 / n as f64), pct(l), pct(h)),
         None => "–".into(),
