@@ -1,6 +1,6 @@
 //! The chain issue's positive control end to end: the memory-trap expert on the demo's fixed tuning-split
 //! episode. The baseline misses three times at its memorised point; ProbeAct sees the repeated empty grasps
-//! (closing entry: they are 13.6 cm from the bowl, beyond ρ_enter), makes a zone there, bends the expert
+//! (closing entry: they are 14.2 cm from the bowl, beyond ρ_enter), makes a zone there, bends the expert
 //! away, and the expert, unable to reach its memorised point, grasps the bowl. Slow (two 600-step episodes):
 //! `cargo test -p probeact-eval --test positive_control -- --ignored`.
 #![allow(clippy::unwrap_used)]

@@ -303,6 +303,7 @@ pub fn run(args: &DemoArgs) -> Result<String, EvalError> {
         table5: None,
         mixed_renderers: false,
         videos: None,
+        oracle_results: Vec::new(),
     })?;
     if args.positive_control == 0 {
         return Ok(md);

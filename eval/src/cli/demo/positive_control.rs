@@ -46,16 +46,39 @@ pub fn tuning_manifest(paths: &DataPaths) -> Result<Manifest, EvalError> {
     Ok(Manifest::build(&config, &inputs)?)
 }
 
-/// Episodes 0, 7, 14, … of the tuning manifest (`n` of them; every seventh spreads them over tasks and
-/// categories), renumbered 0, 1, 2, ….
+/// The demo's episodes: the first tuning-split episodes (by id) whose *baseline* arm failed in the chain
+/// issue's run n (control v3, `results/positive-control-2026-12-20/n-closing-entry-control-v3`). A positive
+/// control shows what the chain does with a failure, so the baseline's failure is the criterion; the ProbeAct
+/// arm's outcome was not looked at in choosing them.
+pub const DEMO_IDS: [usize; 12] = [4, 5, 6, 10, 11, 16, 18, 19, 21, 24, 25, 26];
+
+/// The first `n` of [`DEMO_IDS`] from the tuning manifest, renumbered 0, 1, 2, ….
+///
+/// # Errors
+/// [`EvalError::Config`] naming `--positive-control` for more than [`DEMO_IDS`] holds; as
+/// [`tuning_manifest`].
 pub fn demo_episodes(paths: &DataPaths, n: usize) -> Result<Manifest, EvalError> {
+    if n > DEMO_IDS.len() {
+        return Err(EvalError::Config {
+            field: "--positive-control".into(),
+            reason: format!("at most {} episodes, got {n}", DEMO_IDS.len()),
+        });
+    }
     let mut m = tuning_manifest(paths)?;
-    m.episodes = m
-        .episodes
+    m.episodes = DEMO_IDS[..n]
         .iter()
-        .step_by(7)
-        .take(n)
-        .cloned()
+        .map(|&id| {
+            m.episodes
+                .iter()
+                .find(|e| e.id == id)
+                .cloned()
+                .ok_or_else(|| EvalError::Config {
+                    field: "positive control".into(),
+                    reason: format!("the tuning manifest has no episode {id}"),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
         .enumerate()
         .map(|(i, mut e)| {
             e.id = i;
@@ -291,5 +314,28 @@ mod tests {
         );
         assert!(md.contains("failed at the 600-step limit"), "{md}");
         assert!(md.contains("- rescued."), "{md}");
+    }
+
+    #[test]
+    fn demo_episodes_are_the_listed_tuning_episodes_renumbered_and_too_many_is_an_error() {
+        let paths = DataPaths::from_env();
+        let e = demo_episodes(&paths, DEMO_IDS.len() + 1)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("--positive-control") && e.contains("at most 12"),
+            "{e}"
+        );
+        let all = tuning_manifest(&paths).unwrap();
+        let m = demo_episodes(&paths, 3).unwrap();
+        assert_eq!(m.episodes.len(), 3);
+        for (i, e) in m.episodes.iter().enumerate() {
+            let src = all.episodes.iter().find(|x| x.id == DEMO_IDS[i]).unwrap();
+            assert_eq!(e.id, i);
+            assert_eq!(
+                (e.seed, e.init_state, e.category),
+                (src.seed, src.init_state, src.category)
+            );
+        }
     }
 }
