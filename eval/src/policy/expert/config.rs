@@ -21,9 +21,10 @@ pub enum ExpertFault {
     MemoryTrap(MemoryTrap),
 }
 
-/// The memory-trap fault. At each pick the expert aims at a *memorised point*: the true grasp point moved
-/// horizontally by a distance drawn uniformly from [`min_offset`, `max_offset`] in a uniformly drawn direction,
-/// fixed in the world for the rest of the episode (a memorised spot does not follow the object). Every
+/// The memory-trap fault. At each pick the expert aims at a *memorised point*: a point at the true grasp
+/// point's height, at a horizontal distance from the *object* (its position) drawn uniformly from
+/// [`min_offset`, `max_offset`] in a uniformly drawn direction ([`MemoryTrap::point`]), fixed in the world for
+/// the rest of the episode (a memorised spot does not follow the object). Every
 /// attempt goes there, closes on nothing and re-plans there again, until it cannot make progress: when the
 /// hand has come no nearer to its approach or descent waypoint by [`progress_tol`] for [`stall_actions`]
 /// actions in a row while still more than 1.5 cm from it (a barrier, or anything else in the way), the expert
@@ -42,7 +43,7 @@ pub enum ExpertFault {
 pub struct MemoryTrap {
     /// Seed of the draw (default 0).
     pub seed: u64,
-    /// Least horizontal distance of the memorised point from the true grasp point, metres (default 0.06).
+    /// Least horizontal distance of the memorised point from the object, metres (default 0.06).
     pub min_offset: f64,
     /// Largest such distance, metres (default 0.15).
     pub max_offset: f64,
@@ -90,7 +91,24 @@ impl MemoryTrap {
         Ok(())
     }
 
-    /// The horizontal offset of the memorised point for pick `pick` of an object first seen at `object`.
+    /// The memorised point for pick `pick` of an object first seen at `object` whose true grasp point is
+    /// `grasp`: the object's position moved horizontally by [`MemoryTrap::offset`], at the grasp point's height.
+    ///
+    /// Measured from the object, not from the grasp point (control v3, 2026-12-21), as the chain issue
+    /// specifies: a bowl is grasped at its rim, ~5 cm from its centre, so under v2 a point 6 cm from the grasp
+    /// point could lie over the bowl itself (`results/positive-control-2026-12-20/RUN.md`, runs l and n).
+    #[must_use]
+    pub fn point(
+        &self,
+        pick: usize,
+        object: &nalgebra::Point3<f64>,
+        grasp: &nalgebra::Point3<f64>,
+    ) -> nalgebra::Point3<f64> {
+        let o = self.offset(pick, object);
+        nalgebra::Point3::new(object.x + o.x, object.y + o.y, grasp.z)
+    }
+
+    /// The horizontal offset of the memorised point from an object first seen at `object`, for pick `pick`.
     pub fn offset(&self, pick: usize, object: &nalgebra::Point3<f64>) -> Vector3<f64> {
         use rand::{Rng, SeedableRng};
         let mm = |v: f64| (v * 1000.0).round() as i64 as u64;
@@ -222,6 +240,34 @@ mod tests {
             assert!(seen
                 .iter()
                 .any(|a| (lo..lo + std::f64::consts::FRAC_PI_2).contains(a)));
+        }
+    }
+
+    /// Regression (control v2): the point was the grasp point moved 6–15 cm, so with a bowl's rim grasp
+    /// 5 cm from its centre an offset back across the bowl left the point 1 cm from the bowl's centre.
+    #[test]
+    fn regression_the_memorised_point_keeps_its_distance_from_the_object_not_the_grasp_point() {
+        let object = Point3::new(0.10, -0.14, 1.06);
+        for seed in 0..500 {
+            let trap = MemoryTrap {
+                seed,
+                ..MemoryTrap::default()
+            };
+            let o = trap.offset(0, &object);
+            // The rim grasp on the side the offset points away from: the worst case of the old rule.
+            let grasp = object - o.normalize() * 0.05 + Vector3::z() * 0.05;
+            let p = trap.point(0, &object, &grasp);
+            let d = (p.xy() - object.xy()).norm();
+            assert!(
+                (0.06 - 1e-12..=0.15 + 1e-12).contains(&d),
+                "seed {seed}: {d} m"
+            );
+            assert!((p.z - grasp.z).abs() < 1e-15, "at the grasp point's height");
+            let old = (grasp + o).xy();
+            assert!(
+                (old - object.xy()).norm() < 0.10 + 1e-9,
+                "the old rule's point was within 1-10 cm"
+            );
         }
     }
 

@@ -1,8 +1,10 @@
 //! Choosing a grasp from an object's collision geometry: a whole-object grasp across its narrowest horizontal
-//! width when that fits between the open fingers, else a rim grasp that straddles the object's outer wall (a
-//! bowl's), on the side and at the yaw that leave the fingers most room from the other instances.
+//! width when that fits between the open fingers, else a handle grasp across a short part standing out of
+//! the object's body (a moka pot's handle, [`handles`]) where the fingers and the palm have room from the
+//! rest of the object, else a rim grasp that straddles the object's outer wall (a bowl's), on the side and at
+//! the yaw that leave the fingers most room from the other instances.
 
-use super::geometry::Shape;
+use super::geometry::{Obb, Shape};
 use super::scene::InstanceState;
 use nalgebra::{Point3, Rotation2, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
@@ -55,6 +57,8 @@ pub enum GraspKind {
     Whole,
     /// Across its outer wall.
     Rim,
+    /// Across a handle: a short part that stands out of the object's body ([`handles`]).
+    Handle,
 }
 
 /// A chosen grasp.
@@ -175,6 +179,53 @@ fn yaws(step: f64) -> Vec<f64> {
     v
 }
 
+/// Least room the fingers and palm must have from everything, the rest of the object included, for a
+/// handle grasp, metres (the room is measured on each finger's centre line; the pads are ~2 cm wide: with
+/// 1 cm a finger coming down knocked the moka pot over, libero_10 task 2 init 0, 2026-12-21).
+pub const HANDLE_ROOM: f64 = 0.015;
+
+/// The handles of an object of shape `shape`: its boxes less than half as tall as the tallest whose centre
+/// lies outside the body (the boxes at least half as tall), horizontally farther from the body's centre than
+/// any corner of the body. A moka pot's handle and spout; a bowl (walls all of one height, its floor inside
+/// them) has none.
+pub fn handles(shape: &Shape) -> Vec<(usize, Obb)> {
+    let height = |b: &Obb| {
+        let zs = b.corners().map(|p| p.z);
+        let (lo, hi) = zs.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), s| {
+            (a.min(s), z.max(s))
+        });
+        hi - lo
+    };
+    let tallest = shape.boxes.iter().map(height).fold(0.0, f64::max);
+    let body: Vec<&Obb> = shape
+        .boxes
+        .iter()
+        .filter(|b| height(b) >= 0.5 * tallest)
+        .collect();
+    let (mut lo, mut hi) = (
+        Vector2::repeat(f64::INFINITY),
+        Vector2::repeat(f64::NEG_INFINITY),
+    );
+    for p in body.iter().flat_map(|b| b.corners()) {
+        lo = lo.inf(&p.xy().coords);
+        hi = hi.sup(&p.xy().coords);
+    }
+    let centre = 0.5 * (lo + hi);
+    let radius = body
+        .iter()
+        .flat_map(|b| b.corners())
+        .map(|p| (p.xy().coords - centre).norm())
+        .fold(0.0, f64::max);
+    shape
+        .boxes
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| height(b) < 0.5 * tallest)
+        .filter(|(_, b)| (b.center.xy().coords - centre).norm() > radius)
+        .map(|(i, b)| (i, *b))
+        .collect()
+}
+
 /// Where a grasped object will be let go, for [`plan_for`]: the hand's room over what stands there counts as
 /// much as its room at the pick.
 #[derive(Debug, Clone, Copy)]
@@ -205,7 +256,10 @@ pub fn plan(
 /// other instances' shapes and, if known, the place it goes to; `None` if the object has no collision
 /// geometry.
 ///
-/// Whole grasps are tried first (at every yaw where the object fits between the fingers), then rim grasps;
+/// Whole grasps are tried first (at every yaw where the object fits between the fingers), then handle grasps
+/// (with [`HANDLE_ROOM`]: the moka pot, 8 cm across its octagon, has a solid core that leaves its rim grasps
+/// only odd candidates, on the spout or the handle's side, which did not lift it, libero_10 tasks 2 and 8,
+/// 2026-12-21), then rim grasps;
 /// each candidate is scored by the gripper's room (capped at 4 cm, where more stops mattering) less a cost for
 /// turning the wrist. With a `place`, the room is the lesser of the room at the pick and the palm's room over
 /// what stands at the place: a bowl held by the wall nearest a cabinet cannot be lowered onto a plate in
@@ -218,6 +272,19 @@ pub fn plan_for(
     cfg: &GraspConfig,
     place: Option<PlaceCheck<'_>>,
 ) -> Option<Grasp> {
+    plan_scored(obj, c0, hand, obstacles, cfg, place).map(|(_, g)| g)
+}
+
+/// [`plan_for`] with the chosen grasp's score: its room (capped at 4 cm) less the turning cost (and, for a
+/// whole grasp, the width cost), metres.
+pub fn plan_scored(
+    obj: &InstanceState,
+    c0: Vector2<f64>,
+    hand: &HandBox,
+    obstacles: &[&Shape],
+    cfg: &GraspConfig,
+    place: Option<PlaceCheck<'_>>,
+) -> Option<(f64, Grasp)> {
     let room = |obstacles: &[&Shape],
                 hand: &HandBox,
                 xy: Vector2<f64>,
@@ -285,7 +352,53 @@ pub fn plan_for(
         );
     }
     if best.is_some() {
-        return best.map(|(_, g)| g);
+        return best;
+    }
+    // Handle grasps: across a part standing out of the body, where the fingers and the palm have room from
+    // the rest of the object too.
+    for (k, b) in handles(&obj.shape) {
+        let rest: Vec<Obb> = obj
+            .shape
+            .boxes
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| *i != k)
+            .map(|(_, b)| *b)
+            .collect();
+        let rest = Shape { boxes: rest };
+        let mut around: Vec<&Shape> = obstacles.to_vec();
+        around.push(&rest);
+        let z = (b.center.z - PAD_ABOVE_SITE).max(bottom + cfg.floor_clearance);
+        for &yaw in &cands {
+            let c = axis(yaw);
+            let (lo, hi) = b
+                .corners()
+                .map(|p| p.xy().coords.dot(&c))
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, z), s| {
+                    (a.min(s), z.max(s))
+                });
+            if hi - lo > cfg.max_whole_width {
+                continue;
+            }
+            let xy = b.center.xy().coords;
+            let r = room(&around, hand, xy, c, z, cfg.finger_reach);
+            if r < HANDLE_ROOM {
+                continue;
+            }
+            consider(
+                &mut best,
+                score(r, yaw),
+                Grasp {
+                    point: Point3::new(xy.x, xy.y, z),
+                    yaw,
+                    kind: GraspKind::Handle,
+                    width: hi - lo,
+                },
+            );
+        }
+    }
+    if best.is_some() {
+        return best;
     }
     // Rim grasps: over every yaw and side, the outer wall on the line through the centre, centred between the
     // wall's surfaces at the height of the pads' centre.
@@ -319,13 +432,12 @@ pub fn plan_for(
             );
         }
     }
-    best.map(|(_, g)| g)
+    best
 }
 
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
-    use super::super::geometry::Obb;
     use super::*;
     use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
@@ -408,6 +520,60 @@ mod tests {
         assert!(g.point.y < -0.04, "{:?}", g.point);
         assert!(g.point.x.abs() < 1e-6 && g.yaw == 0.0);
         let _ = Matrix3::<f64>::identity();
+    }
+
+    /// A moka pot's shape (libero_10, in its own frame at the origin): a solid 5 cm core, eight 13 cm tall wall
+    /// boxes around it (8 cm across), a spout on +y and a handle of short boxes on −y.
+    fn moka_pot() -> InstanceState {
+        let mut boxes = vec![boxed([0.0, 0.0, 0.0665], [0.025, 0.025, 0.0665], 0.0)];
+        for k in 0..8 {
+            let a = f64::from(k) * std::f64::consts::FRAC_PI_4;
+            boxes.push(boxed(
+                [0.03 * a.cos(), 0.03 * a.sin(), 0.0665],
+                [0.0042, 0.0172, 0.0665],
+                a,
+            ));
+        }
+        boxes.push(boxed([0.0, 0.049, 0.11], [0.008, 0.0072, 0.0137], 0.0));
+        boxes.push(boxed([0.0, -0.042, 0.052], [0.0066, 0.0102, 0.0137], 0.0));
+        boxes.push(boxed([0.0, -0.058, 0.06], [0.0066, 0.007, 0.0141], 0.0));
+        boxes.push(boxed([0.0, -0.075, 0.062], [0.0066, 0.007, 0.0141], 0.0));
+        inst(boxes)
+    }
+
+    #[test]
+    fn a_part_standing_out_of_the_body_is_a_handle_and_a_bowl_has_none() {
+        let pot = moka_pot();
+        let h: Vec<usize> = handles(&pot.shape).into_iter().map(|(i, _)| i).collect();
+        // The spout and the three handle boxes: short, their centres outside the octagon's corners (3.8 cm).
+        assert_eq!(h, vec![9, 10, 11, 12]);
+        assert!(handles(&ring_bowl().shape).is_empty());
+        // Too wide for a whole grasp (8 cm): taken by the handle box farthest out (1.3 cm × 1.4 cm), the fingers
+        // clear of the body.
+        let g = plan(
+            &pot,
+            Vector2::y(),
+            &HandBox::default(),
+            &[],
+            &GraspConfig::default(),
+        )
+        .unwrap();
+        assert_eq!(g.kind, GraspKind::Handle, "{g:?}");
+        assert!(g.width < 0.02, "{g:?}");
+        assert!(
+            (g.point.xy().coords - Vector2::new(0.0, -0.075)).norm() < 1e-9,
+            "{g:?}"
+        );
+        // Closing mostly across the handle, both fingers outside the octagon (its corners 3.8 cm out).
+        let c = Rotation2::new(g.yaw) * Vector2::y();
+        assert!(c.x.abs() > 0.7, "closing across the handle: {c}");
+        let cfg = GraspConfig::default();
+        for f in [
+            g.point.xy().coords + c * cfg.finger_reach,
+            g.point.xy().coords - c * cfg.finger_reach,
+        ] {
+            assert!(f.norm() > 0.05, "{f}");
+        }
     }
 
     /// libero_goal task 8 (bowl on the plate), 2026-12-21: the bowl was taken by the wall nearest the cabinet,

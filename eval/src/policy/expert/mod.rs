@@ -19,6 +19,10 @@
 //! (`push the plate to the front of the stove`) is the push skill (`push`): the closed fingers slide the
 //! object there without lifting it, from inside a dish against its far wall, else from behind.
 //!
+//! An object that a later step picks and that a drawer, once open, would stand over (libero_goal's bowl
+//! under the top drawer) is first pushed out of the drawer's sweep, while the drawer is still shut (`clear`,
+//! with the push skill's control).
+//!
 //! The goal atoms are worked through in the order of the instruction's plan ([`order`], from
 //! `probeact_taskparse`), so `put the bowl in the bottom drawer and close it` closes the drawer last although
 //! its BDDL goal lists `Close` first. `On(a, region)` goes to the region's centre, or to the free spot nearest
@@ -32,6 +36,7 @@
 //! Measured success per suite and task, libero_goal's fixture tasks included, is in `eval/README.md`.
 
 mod articulate;
+mod clear;
 mod config;
 pub mod control;
 pub mod fixture;
@@ -298,7 +303,12 @@ impl ScriptedExpert {
                 return self.articulate(env, obs, ee, r_cur, r_ref, settled, fingers_still, &a)
             }
             Skill::Push { object, site, atom } => {
-                return self.push(env, ee, r_cur, r_ref, settled, &object, &site, atom)
+                let to = push::PushTo::Region { site: &site, atom };
+                return self.push(env, ee, r_cur, r_ref, settled, &object, &to);
+            }
+            Skill::Clear { object, drawer } => {
+                let to = push::PushTo::Clear { drawer: &drawer };
+                return self.push(env, ee, r_cur, r_ref, settled, &object, &to);
             }
         };
         let cfg = self.config.clone();
@@ -355,7 +365,7 @@ impl ScriptedExpert {
                 let local = obj.rot.inverse() * (g.point - obj.pos);
                 if let Some(ExpertFault::MemoryTrap(trap)) = &cfg.fault {
                     if self.trap.point.is_none() {
-                        self.trap.point = Some(g.point + trap.offset(self.current, &obj.pos));
+                        self.trap.point = Some(trap.point(self.current, &obj.pos, &g.point));
                     }
                     self.trap.best = f64::INFINITY;
                     self.trap.stalled = 0;

@@ -13,12 +13,14 @@
 //! drag the object) and the goal atom is checked. A hand that lost the object (it slid over the wall it was
 //! pushing, or off to a side, [`lost`]) rises and plans again, as a failed grasp does.
 
+use super::clear;
 use super::config::Phase;
 use super::control::{angle_between, move_towards, turn_towards, yawed};
-use super::fixture::line_yaw;
+use super::fixture::{line_yaw, Articulation};
 use super::geometry::Shape;
+use super::grasp::GraspConfig;
 use super::scene::{self, PlaceTarget};
-use super::world::place_point;
+use super::world::{hand_box, place_point};
 use super::ScriptedExpert;
 use crate::error::EvalError;
 use crate::policy::Action;
@@ -103,6 +105,65 @@ pub fn push_contact(shape: &Shape, origin: Point3<f64>, dir: Vector2<f64>) -> Co
     }
 }
 
+/// Where a push takes its object, and when it is done.
+pub(super) enum PushTo<'a> {
+    /// Into region site `site` (its centre, or the free spot nearest it when something stands there, as for
+    /// a place), for goal atom `atom`.
+    Region {
+        /// The region site.
+        site: &'a str,
+        /// Index of the goal atom it achieves.
+        atom: usize,
+    },
+    /// Out from under where `drawer` will be once open ([`super::clear`]), until the object has a roomy
+    /// grasp with the open drawer among the obstacles.
+    Clear {
+        /// The opening that follows.
+        drawer: &'a Articulation,
+    },
+}
+
+impl PushTo<'_> {
+    /// Where instance `object` goes (`c0`, `cfg`: the pick's reference closing axis and grasp options);
+    /// `None` when there is nothing to push.
+    fn goal(
+        &self,
+        env: &Env,
+        object: &str,
+        c0: Vector2<f64>,
+        cfg: &GraspConfig,
+    ) -> Result<Option<Vector2<f64>>, EvalError> {
+        match self {
+            Self::Region { site, .. } => Ok(Some(
+                place_point(env, &PlaceTarget::OnSite((*site).to_string()), object)?.0,
+            )),
+            Self::Clear { drawer } => {
+                // Aimed ARRIVED past the first spot with the room: the push stops once it has it.
+                clear::clear_goal(env, drawer, object, c0, cfg, ARRIVED)
+            }
+        }
+    }
+
+    /// Whether the push has done its job with instance `object` where it is now.
+    fn done(
+        &self,
+        env: &Env,
+        object: &str,
+        c0: Vector2<f64>,
+        cfg: &GraspConfig,
+    ) -> Result<bool, EvalError> {
+        match self {
+            Self::Region { atom, .. } => Ok(env.atoms().get(*atom).copied().unwrap_or(true)),
+            Self::Clear { drawer } => clear::cleared(env, drawer, object, c0, cfg),
+        }
+    }
+
+    /// Whether the push stops as soon as it is done, short of its goal point.
+    fn ends_early(&self) -> bool {
+        matches!(self, Self::Clear { .. })
+    }
+}
+
 /// The expert's push in progress.
 #[derive(Debug, Clone)]
 pub(super) struct PushHold {
@@ -116,14 +177,21 @@ pub(super) struct PushHold {
     pub(super) goal: Vector2<f64>,
     /// The object's distance from `goal` when the push was planned.
     pub(super) dist0: f64,
+    /// Lowest grip-site height at which the palm keeps [`PALM_GAP`] above the object under it.
+    pub(super) palm_floor: f64,
 }
 
 impl PushHold {
-    /// Grip-site height while pushing.
+    /// Grip-site height while pushing: the contact's, or higher where the palm would meet the object (a
+    /// bowl is deeper than the fingers are long below the palm: pressed for its floor, the palm sat on the
+    /// rim and the descent ran to its time limit, libero_goal task 3, 2026-12-21).
     fn z(&self) -> f64 {
-        self.contact.tip_z + TIP_BELOW_SITE
+        (self.contact.tip_z + TIP_BELOW_SITE).max(self.palm_floor)
     }
 }
+
+/// Air kept between the palm and the pushed object under it, metres.
+pub(super) const PALM_GAP: f64 = 0.005;
 
 /// Where the fingers come down for a push of an object at `obj` towards `goal` from `contact` (its offset
 /// along the push, [`Contact::at`]; [`STANDOFF`] farther back behind the object), with the push direction.
@@ -179,7 +247,7 @@ fn half_width(shape: &Shape, obj: Vector2<f64>, dir: Vector2<f64>) -> f64 {
 }
 
 impl ScriptedExpert {
-    /// The action of a push skill: `object` to region site `site`, for goal atom `atom`.
+    /// The action of a push skill: `object` to where `to` says.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn push(
         &mut self,
@@ -189,16 +257,20 @@ impl ScriptedExpert {
         r_ref: Matrix3<f64>,
         settled: bool,
         object: &str,
-        site: &str,
-        atom: usize,
+        to: &PushTo<'_>,
     ) -> Result<Action, EvalError> {
         let cfg = self.config.clone();
         let obj = scene::instance(env, object)?;
-        // The region's centre, or the free spot nearest it when something stands there (as for a place).
         let goal = match &self.push_hold {
-            Some(h) => h.goal,
-            None => place_point(env, &PlaceTarget::OnSite(site.to_string()), object)?.0,
+            Some(h) => Some(h.goal),
+            None => to.goal(env, object, clear::closing_axis(&r_ref), &cfg.grasp)?,
         };
+        let Some(goal) = goal else {
+            // Nothing to push (clear already), or no way to clear it: on to the next skill.
+            self.next_skill();
+            return Ok(self.hold(ee, r_cur, r_ref, 1.0));
+        };
+        let done = |env: &Env| to.done(env, object, clear::closing_axis(&r_ref), &cfg.grasp);
         let timed_out = self.phase_steps > cfg.phase_timeout;
         let orient = yawed(&r_ref, self.yaw);
         let act = |to: Point3<f64>, vmax: f64| -> Action {
@@ -225,12 +297,15 @@ impl ScriptedExpert {
                 // The closing axis along the push: the palm's 20 cm length runs along the path, not across
                 // the object's neighbours.
                 self.yaw = line_yaw(c0, dir);
+                let hand = *self.hand.get_or_insert_with(|| hand_box(env));
+                let palm_floor = hand.top_under(&[&obj.shape], start, dir) - hand.bottom + PALM_GAP;
                 self.push_hold = Some(PushHold {
                     dir,
                     contact,
                     start,
                     goal,
                     dist0: (obj.xy() - goal).norm(),
+                    palm_floor,
                 });
                 self.goto(Phase::Approach);
                 Ok(still)
@@ -266,7 +341,10 @@ impl ScriptedExpert {
             }
             (Phase::Lift, Some(h)) => {
                 // Pushing.
-                if (obj.xy() - goal).norm() < ARRIVED || self.phase_steps > 3 * cfg.phase_timeout {
+                if (obj.xy() - goal).norm() < ARRIVED
+                    || (to.ends_early() && done(env)?)
+                    || self.phase_steps > 3 * cfg.phase_timeout
+                {
                     self.goto(Phase::Retreat);
                     return Ok(still);
                 }
@@ -290,8 +368,7 @@ impl ScriptedExpert {
                     .hold_at
                     .get_or_insert(ee + Vector3::z() * cfg.retreat_height);
                 if (ee - up).norm() < cfg.pos_tol || timed_out {
-                    let achieved = env.atoms().get(atom).copied().unwrap_or(true);
-                    if achieved {
+                    if done(env)? {
                         self.next_skill();
                     } else {
                         self.push_hold = None;
@@ -314,7 +391,14 @@ impl ScriptedExpert {
                 }
                 Ok(act(up, cfg.slow))
             }
-            (Phase::Done, _) => Ok(still),
+            // Out of attempts: a clearing push gives up and lets the drawer open (the pick may still
+            // work); a push to a region has failed.
+            (Phase::Done, _) => {
+                if matches!(to, PushTo::Clear { .. }) {
+                    self.next_skill();
+                }
+                Ok(still)
+            }
             // A phase the push has no use for, or a push phase without its plan: plan again.
             _ => {
                 self.goto(Phase::Plan);
@@ -328,6 +412,7 @@ impl ScriptedExpert {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::super::geometry::Obb;
+    use super::super::grasp::HandBox;
     use super::*;
 
     fn slab(center: Point3<f64>, half: Vector3<f64>) -> Obb {
@@ -426,6 +511,46 @@ mod tests {
         assert!(lost(Vector2::new(0.07, 0.0), obj, dir, 0.04, 0.05));
         // Off the side.
         assert!(lost(Vector2::new(-0.10, 0.10), obj, dir, -0.10, 0.09));
+    }
+
+    /// libero_goal task 3 (2026-12-21): pushing a bowl, the palm (20 cm along the push) sat on its rim while
+    /// the descent pressed for the contact height, and the descent ran to its time limit. The push height now
+    /// keeps the palm PALM_GAP above the object under it; a shallow dish keeps the contact's height.
+    #[test]
+    fn regression_the_palm_stays_above_a_deep_object() {
+        let hand = HandBox::default();
+        let dir = Vector2::new(1.0, 0.0);
+        let hold = |s: &Shape, start: Vector2<f64>| {
+            let contact = push_contact(s, Point3::new(0.0, 0.0, 0.9), dir);
+            let palm_floor = hand.top_under(&[s], start, dir) - hand.bottom + PALM_GAP;
+            PushHold {
+                dir,
+                contact,
+                start,
+                goal: Vector2::new(0.3, 0.0),
+                dist0: 0.3,
+                palm_floor,
+            }
+        };
+        // A block 6 cm tall (z 0.90-0.96) pushed from behind: the palm over it keeps 5 mm above its top.
+        let tall = Shape {
+            boxes: vec![slab(
+                Point3::new(0.0, 0.0, 0.93),
+                Vector3::new(0.03, 0.03, 0.03),
+            )],
+        };
+        let h = hold(&tall, Vector2::new(-0.06, 0.0));
+        assert!(
+            (h.z() - (0.96 - hand.bottom + PALM_GAP)).abs() < 1e-9,
+            "{}",
+            h.z()
+        );
+        assert!(h.z() > h.contact.tip_z + TIP_BELOW_SITE);
+        // The square dish, 2 cm walls: the palm clears them at the contact's height.
+        let d = dish(0.0, 0.0);
+        let c = push_contact(&d, Point3::new(0.0, 0.0, 0.9), dir);
+        let h = hold(&d, Vector2::new(c.at, 0.0));
+        assert!((h.z() - (h.contact.tip_z + TIP_BELOW_SITE)).abs() < 1e-12);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! What the expert reads from the simulator: instances by name with their poses and collision shapes, region
 //! sites, and the skills the goal atoms ask for.
 
+use super::clear;
 use super::fixture::{Articulation, JointGoal};
 use super::geometry::Shape;
 use super::order;
@@ -42,6 +43,14 @@ pub enum Skill {
         site: String,
         /// Index of the goal atom it achieves.
         atom: usize,
+    },
+    /// Slide `object` out from under where `drawer` will be once open, before it is opened (a later step
+    /// picks it, and the open drawer would overhang it; [`super::clear`]).
+    Clear {
+        /// The BDDL instance pushed.
+        object: String,
+        /// The opening that follows.
+        drawer: Articulation,
     },
 }
 
@@ -86,8 +95,56 @@ fn belongs(env: &Env, place: &str, fixture: &str) -> bool {
 /// The skills for a task's goal atoms, in the order of the instruction's plan ([`order::atom_order`]; the
 /// BDDL order where the instruction does not parse). `On(a, region)` that the plan reads as a push is a
 /// [`Skill::Push`]; `In(a, site)` with a site that moves with a closed drawer is preceded by opening the drawer; `Close`/`TurnOff` (every joint must pass) gives one skill per
-/// joint, `Open`/`TurnOn` (any joint) one for the first.
+/// joint, `Open`/`TurnOn` (any joint) one for the first. A drawer's first opening is preceded by a
+/// [`Skill::Clear`] for each object a later step picks that stands in its way ([`clear_before_opening`]).
 pub fn skills_for(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
+    let skills = planned_skills(env, goal)?;
+    clear_before_opening(env, skills)
+}
+
+/// Before the first opening of each drawer, a [`Skill::Clear`] for every object a later skill picks that
+/// the open drawer would be in the way of now ([`clear::cleared`]: near its footprint, and no grasp with
+/// room with the drawer open).
+fn clear_before_opening(env: &Env, skills: Vec<Skill>) -> Result<Vec<Skill>, EvalError> {
+    let mut out = Vec::with_capacity(skills.len());
+    let mut opened: Vec<String> = Vec::new();
+    for (i, s) in skills.iter().enumerate() {
+        if let Skill::Articulate(a) = s {
+            if a.goal == JointGoal::Open && !opened.contains(&a.joint) {
+                opened.push(a.joint.clone());
+                // Before the first reset the model has no fixture joints yet: nothing to clear (the opening
+                // itself reports a joint that is really missing).
+                if let Ok(Some(open)) = clear::open_boxes(env, a) {
+                    let mut picked: Vec<&String> = Vec::new();
+                    for later in &skills[i + 1..] {
+                        if let Skill::PickPlace { object, .. } = later {
+                            if !picked.contains(&object) {
+                                picked.push(object);
+                            }
+                        }
+                    }
+                    let c0 = clear::closing_axis_now(env);
+                    let cfg = super::grasp::GraspConfig::default();
+                    for object in picked {
+                        if clear::in_the_way(&instance(env, object)?, &open)
+                            && !clear::cleared(env, a, object, c0, &cfg)?
+                        {
+                            out.push(Skill::Clear {
+                                object: object.clone(),
+                                drawer: a.clone(),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+        out.push(s.clone());
+    }
+    Ok(out)
+}
+
+/// The skills of the goal atoms in the plan's order, before any clearing.
+fn planned_skills(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
     let plan = probeact_taskparse::parse(&env.problem.language).ok();
     let order = order::atom_order(plan.as_ref(), goal, |p, f| belongs(env, p, f));
     let pushed = order::pushed_atoms(plan.as_ref(), goal);
