@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use super::record::{Arm, PerceptionSource};
+use crate::intervention::InterventionConfig;
 
 /// The header's format marker and version: the key that tells a results header from anything else.
 pub const RESULTS_FORMAT: u32 = 1;
@@ -88,10 +89,19 @@ impl Fingerprint {
     /// Each field where `self` (the file's) and `ours` differ, as `path: theirs → ours` (nested fields
     /// dotted: `intervention.fsm.rho_enter: 0.1 → 0.08`), skipping the fields named in `allowed`.
     pub fn diff(&self, ours: &Fingerprint, allowed: &[&str]) -> Vec<String> {
-        let (a, b) = (
+        let (mut a, mut b) = (
             serde_json::to_value(self).unwrap_or(Value::Null),
             serde_json::to_value(ours).unwrap_or(Value::Null),
         );
+        // A config key added since a file was written is absent from its header and takes its default, as
+        // it would loading that config: compare the configs as loaded, not as written.
+        for v in [&mut a, &mut b] {
+            if let Some(c) = v.get_mut("intervention") {
+                if let Ok(loaded) = serde_json::from_value::<InterventionConfig>(c.clone()) {
+                    *c = serde_json::to_value(loaded).unwrap_or(Value::Null);
+                }
+            }
+        }
         let mut out = Vec::new();
         diff_values("", &a, &b, &mut out);
         out.retain(|d| !allowed.iter().any(|f| d.starts_with(&format!("{f}:"))));
@@ -241,6 +251,26 @@ mod tests {
             ]
         );
         assert_eq!(a.diff(&b, &[]).len(), 3);
+    }
+
+    /// Regression (the chain issue, 2026-12-21): a new config key (`fsm.soft_requires_unsettled_grip`)
+    /// made every results file written before it "another run", so a long run could not be resumed.
+    #[test]
+    fn regression_a_config_key_added_since_a_file_was_written_compares_as_its_default() {
+        let mut a = sample_fingerprint();
+        a.intervention = serde_json::to_value(InterventionConfig::default()).unwrap();
+        let mut b = a.clone();
+        a.intervention["fsm"]
+            .as_object_mut()
+            .unwrap()
+            .remove("soft_requires_unsettled_grip")
+            .unwrap();
+        assert!(a.diff(&b, &[]).is_empty(), "{:?}", a.diff(&b, &[]));
+        b.intervention["fsm"]["soft_requires_unsettled_grip"] = serde_json::json!(true);
+        assert_eq!(
+            a.diff(&b, &[]),
+            vec!["intervention.fsm.soft_requires_unsettled_grip: false → true".to_string()]
+        );
     }
 
     #[test]

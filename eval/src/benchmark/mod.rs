@@ -12,6 +12,7 @@
 //! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file that resumes only its own run |
 //! | [`liberoplus`] | LIBERO-plus's own variants: their environment and record ([`liberoplus::LiberoPlusRuns`]) |
 //! | [`trace`] | [`trace::Trace`]: per-step JSONL of one episode (`eval --trace`) |
+//! | [`replay`] | a passive chain's trace replayed through the detector under another config |
 
 pub mod combine;
 pub mod episode;
@@ -20,6 +21,7 @@ pub mod jsonl;
 pub mod liberoplus;
 pub mod pool;
 pub mod record;
+pub mod replay;
 pub mod trace;
 pub mod truth;
 

@@ -7,9 +7,11 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use super::record::Arm;
+use super::truth::Interests;
 use crate::error::EvalError;
 use crate::intervention::StepRecord;
 use probeact_loop::StepView;
+use probeact_sim_libero::Env;
 
 /// One trace line.
 #[derive(Debug, Clone, Serialize)]
@@ -28,6 +30,12 @@ pub struct TraceLine<'a> {
     pub truth: Vec<[f64; 3]>,
     /// The chain's record.
     pub record: &'a StepRecord,
+    /// The end effector's true height after the step, metres: what the grasp-attempt scorer
+    /// ([`AttemptScorer`](super::truth::AttemptScorer)) reads, so that a replay scores attempts as the run did.
+    pub after_ee_z: f64,
+    /// The current subtask's true pick object's height after the step, metres (`None` past the last pick):
+    /// the scorer's other input.
+    pub after_pick_z: Option<f64>,
 }
 
 /// Collects an episode's trace in memory and writes it whole at the end (a trace is small: ~1 KB a step).
@@ -35,14 +43,17 @@ pub struct TraceLine<'a> {
 pub struct Trace {
     lines: Vec<String>,
     error: Option<String>,
+    interests: Option<Interests>,
 }
 
 impl Trace {
-    /// Adds a step.
-    pub fn push(&mut self, v: &StepView<'_>) {
+    /// Adds a step; `env` is the environment after the step (as the episode's observer receives it).
+    pub fn push(&mut self, env: &Env, v: &StepView<'_>) {
         let Some(record) = v.record else {
             return;
         };
+        let after = env.observation();
+        let interests = self.interests.get_or_insert_with(|| Interests::of(env));
         let line = TraceLine {
             step: v.step,
             ee: v.ee.into(),
@@ -51,6 +62,8 @@ impl Trace {
             sent: v.sent,
             truth: v.truth.iter().map(|p| [p.x, p.y, p.z]).collect(),
             record,
+            after_ee_z: after.eef_pos[2],
+            after_pick_z: interests.pick(&after, v.subtask).map(|p| p.z),
         };
         match serde_json::to_string(&line) {
             Ok(s) => self.lines.push(s),

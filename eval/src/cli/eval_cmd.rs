@@ -833,7 +833,7 @@ impl Worker {
                     run,
                     &mut |env, v| {
                         if trace.is_some() {
-                            lines.push(v);
+                            lines.push(env, v);
                         }
                         if let Some(f) = film.as_mut() {
                             f.observe(env, v);

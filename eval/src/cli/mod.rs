@@ -10,6 +10,7 @@ pub mod merge;
 pub mod merge_demos;
 pub mod nominal;
 pub mod probe_data;
+pub mod replay_detector;
 pub mod report;
 pub mod train_policy;
 pub mod train_probe;
@@ -67,6 +68,8 @@ pub enum Command {
     Demo(demo::DemoArgs),
     /// Markdown/CSV tables and plots from results files (Tables 1, 3, 4, detections, attribution).
     Report(report::ReportArgs),
+    /// The empty-grasp tests' precision and recall replayed on a passive chain's traces under other configs.
+    ReplayDetector(replay_detector::ReplayDetectorArgs),
     /// Joins sharded results files, rejecting duplicates and listing missing episodes.
     Merge(merge::MergeArgs),
     /// Writes a deterministic benchmark manifest (JSON).
@@ -177,6 +180,7 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::Config(args) => config_cmd(&args),
         Command::Demo(args) => demo::run(&args).map(|_| ()),
         Command::Report(args) => report::run(&args).map(|_| ()),
+        Command::ReplayDetector(args) => replay_detector::run(&args).map(|_| ()),
         Command::Merge(args) => merge::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
         Command::Video(args) => video::run(&args).map(|_| ()),
