@@ -122,6 +122,16 @@ pub struct FsmConfig {
     /// `regression_rise_while_closing`). Default **false** (the lowest point since closing began): on the same
     /// control it also removed most true soft reports and rescued 4 fewer (run k).
     pub lift_from_closed: bool,
+    /// With this set, a soft empty grasp is reported only while the grip has not settled: over the newer half
+    /// of the window the gripper width still spreads by more than `q_stable_tol` (the fingers still closing
+    /// or slipping). Fingers that have stopped at a steady width above ε_limit are holding something, and
+    /// with a probe whose height estimate lags a lifted object that "the object stayed" was the commonest
+    /// false report: on the chain issue's tuning split (the shipped BcPolicy and probe, 80 traced baseline
+    /// episodes; `results/detector-tuning-2026-12-21/`) the probe's soft reports were mostly grasps, and
+    /// with the objects' true positions in its place almost none were. A gripper-internal signal only
+    /// (§3.3's spirit); it changes nothing of the hard test or of confirmation. Default **false** (the
+    /// paper's test).
+    pub soft_requires_unsettled_grip: bool,
 }
 
 impl Default for FsmConfig {
@@ -146,6 +156,7 @@ impl Default for FsmConfig {
             close_enter_radius: 0.0,
             rearm_on_reopen: false,
             lift_from_closed: false,
+            soft_requires_unsettled_grip: false,
         }
     }
 }

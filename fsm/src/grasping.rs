@@ -77,7 +77,10 @@ impl KinematicFsm {
         }
 
         if nalgebra::distance(&obs.ee, &g.target_last) > g.exit_radius {
-            if let Some(cl) = g.closure.filter(|cl| obs.ee.z - cl.z_e_ref > c.tau_lift) {
+            if let Some(cl) = g
+                .closure
+                .filter(|cl| obs.ee.z - cl.z_e_ref > c.tau_lift && self.soft_allowed())
+            {
                 // Lifted out of ρ_exit before the window filled: the target stayed behind, so it was not
                 // acquired (a held object would have kept the distance small).
                 self.fail(g.target_id, g.target_last);
@@ -94,6 +97,14 @@ impl KinematicFsm {
         }
         self.state = State::Grasping(g);
         None
+    }
+
+    /// Whether a soft empty grasp may be reported now: always, unless
+    /// [`FsmConfig::soft_requires_unsettled_grip`](crate::FsmConfig::soft_requires_unsettled_grip) is set and
+    /// the fingers have settled at a steady width.
+    fn soft_allowed(&self) -> bool {
+        let c = self.config;
+        !c.soft_requires_unsettled_grip || !self.window.newer_half_q_settled(c.q_stable_tol)
     }
 
     /// Soft empty grasp or grasp confirmation, once the window holds only frames since the fingers began to
@@ -121,7 +132,7 @@ impl KinematicFsm {
             .window
             .newer_half_target_z()
             .map_or(dz_obj, |z| z - cl.z_obj_ref);
-        if dz_obj <= c.tau_noise && recent_dz_obj <= c.tau_noise {
+        if dz_obj <= c.tau_noise && recent_dz_obj <= c.tau_noise && self.soft_allowed() {
             self.fail(g.target_id, g.target_last);
             return Some(Event::SoftEmptyGrasp {
                 at: cl.grasp_point,

@@ -407,6 +407,25 @@ pub fn soft_empty(lift_steps: usize) -> Script {
     s
 }
 
+/// Soft empty grasp with slipping fingers: they stop at 3 cm beside the bowl, then keep closing by 3 mm a
+/// frame while the arm rises 2 cm a frame (whatever they pinched sliding out), to 6 mm, above ε_limit; the
+/// bowl stays. The grip never settles while the hand rises: the case
+/// [`FsmConfig::soft_requires_unsettled_grip`](crate::FsmConfig::soft_requires_unsettled_grip) still reports.
+pub fn slipping_soft_empty() -> Script {
+    let mut s = scene(Some(PLATE_AT));
+    s.move_to(PHANTOM + Vector3::new(0.0, 0.0, 0.12), 20)
+        .move_to(PHANTOM, 8);
+    s.gripper_to(0.03);
+    for k in 1..=8 {
+        let k = f64::from(k);
+        s.fingers(0.03 - 0.003 * k)
+            .move_to(PHANTOM + Vector3::new(0.0, 0.0, 0.02 * k), 1);
+    }
+    s.move_to(PHANTOM + Vector3::new(0.0, 0.0, 0.17), 10)
+        .wait(5);
+    s
+}
+
 /// The hand rises `rise` metres while the fingers close to `width`, then lifts 15 cm. `holds`: it closed on
 /// the bowl, which comes along once the fingers have stopped (a real grasp, lifted at 6 mm per frame as the
 /// expert lifts a rim grasp in LIBERO); otherwise it closed at

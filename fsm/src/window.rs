@@ -104,6 +104,17 @@ impl Window {
             .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
     }
 
+    /// Whether the gripper width over the newer half of the window (the newest sample included) spreads by
+    /// at most `tol`: the fingers have stopped moving. `false` for an empty window.
+    pub(crate) fn newer_half_q_settled(&self, tol: f64) -> bool {
+        let skip = self.buf.len() / 2;
+        self.iter()
+            .skip(skip)
+            .map(|s| (s.q, s.q))
+            .reduce(|(a, b), (c, d)| (a.min(c), b.max(d)))
+            .is_some_and(|(lo, hi)| hi - lo <= tol)
+    }
+
     pub(crate) fn mean_ee_z(&self) -> Option<f64> {
         mean(self.iter().map(|s| s.ee.z))
     }

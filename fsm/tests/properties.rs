@@ -94,6 +94,29 @@ proptest! {
         prop_assert_eq!(kinds(&clean), vec!["GraspConfirmed", "Placed"]);
     }
 
+    /// With `soft_requires_unsettled_grip`, for any design-level noise: the clean pick-and-place, a held rim
+    /// grasp and a hard empty grasp keep exactly the default machine's events; a soft empty grasp whose
+    /// fingers slip while the hand rises is still reported; fingers settled at 2 cm beside the bowl are not
+    /// (the rule's price: with perception alone to tell them apart, a settled grip is taken as holding).
+    #[test]
+    fn unsettled_grip_rule_only_drops_soft_reports_of_settled_grips(seed in any::<u64>(), rise in 0.0..0.02f64) {
+        let config = FsmConfig { soft_requires_unsettled_grip: true, ..FsmConfig::default() };
+        let run_on = |frames: &[Frame]| run_with(&mut KinematicFsm::new(config).unwrap(), frames);
+        for script in [
+            pick_and_place(Some(PLATE_AT)),
+            rise_while_closing(rise, RIM_WIDTH, true),
+            hard_empty(),
+        ] {
+            let frames = script.noisy(DESIGN_NOISE, seed);
+            prop_assert_eq!(kinds(&run_on(&frames)), kinds(&run(&frames)));
+        }
+        let slipping = run_on(&slipping_soft_empty().noisy(DESIGN_NOISE, seed));
+        prop_assert_eq!(kinds(&slipping).first().copied(), Some("SoftEmptyGrasp"));
+        let settled = soft_empty(10).noisy(DESIGN_NOISE, seed);
+        prop_assert_eq!(kinds(&run(&settled)).first().copied(), Some("SoftEmptyGrasp"));
+        prop_assert!(!kinds(&run_on(&settled)).contains(&"SoftEmptyGrasp"));
+    }
+
     /// Reordering the objects in the observation changes nothing.
     #[test]
     fn object_order_is_irrelevant(seed in any::<u64>(), rotate in 1usize..3) {

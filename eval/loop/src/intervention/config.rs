@@ -194,7 +194,7 @@ pub fn unit_of(section: &str, key: &str) -> Option<&'static str> {
             | "placed_exclusion_radius"
             | "close_enter_radius",
         ) => "m",
-        ("fsm", "rearm_on_reopen" | "lift_from_closed") => "bool",
+        ("fsm", "rearm_on_reopen" | "lift_from_closed" | "soft_requires_unsettled_grip") => "bool",
         ("cbf", "gamma") => "au per m",
         ("cbf", "action_scale") => "m per au per step",
         ("cbf", "push_back_elevation") => "rad",
