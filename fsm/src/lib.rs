@@ -49,7 +49,11 @@
 //! - **Soft empty grasp**: over a full window of post-closure frames, `Δz_e > τ_lift` while
 //!   `Δz_obj ≤ τ_noise`, both over the window and over its newer half* (an object slipping in the fingers
 //!   rises late: the whole-window mean alone reported real LIBERO rim grasps as empty) →
-//!   [`Event::SoftEmptyGrasp`], back to Pre-grasp.
+//!   [`Event::SoftEmptyGrasp`], back to Pre-grasp. With
+//!   [`FsmConfig::soft_requires_unsettled_grip`] (off by default) only while the gripper width still spreads
+//!   by more than `q_stable_tol` over the window's newer half: with a probe whose height estimate lags a
+//!   lifted object, a settled grip reported as soft empty was nearly always holding it (the chain issue's
+//!   tuning split, `results/detector-tuning-2026-12-21/`).
 //! - **Grasp confirmed**: over the same window, `q > ε_limit` and stable (spread ≤ `q_stable_tol`*),
 //!   `Δz_e > τ_lift` and `Δz_obj > τ_track` → [`Event::GraspConfirmed`], Transporting. All Δz are window
 //!   means, so object and end-effector lag alike during a lift.
