@@ -8,17 +8,15 @@ use std::path::{Path, PathBuf};
 use clap::Args;
 
 use crate::benchmark::jsonl;
-use crate::benchmark::record::GraspAttempt;
 use crate::benchmark::record::{Arm, EpisodeRecord};
 use crate::benchmark::replay::{self, ReplayPerception};
 use crate::benchmark::trace::Trace;
 use crate::benchmark::ResultsHeader;
 use crate::error::EvalError;
 use crate::intervention::InterventionConfig;
-use crate::report::chain::{confusion, truth, Confusion, Truth};
+use crate::report::chain::{confusion, kind, truth, Confusion, Truth};
 use crate::report::table::{opt, pct};
 use crate::report::Table;
-use probeact_fsm::Event;
 
 /// Options of `replay-detector`.
 #[derive(Debug, Clone, Args)]
@@ -132,7 +130,10 @@ pub fn run(args: &ReplayDetectorArgs) -> Result<ReplayReport, EvalError> {
             let (mut soft_positives, mut soft_caught) = (0, 0);
             for (r, t) in &episodes {
                 let out = replay::replay(t, r.subtasks, config, perception)?;
-                for a in &out.attempts {
+                let mut r = r.clone();
+                r.events = out.events;
+                r.attempts = out.attempts;
+                for a in &r.attempts {
                     let q_min = t
                         .iter()
                         .filter(|s| (a.step..a.end).contains(&s.step))
@@ -140,12 +141,9 @@ pub fn run(args: &ReplayDetectorArgs) -> Result<ReplayReport, EvalError> {
                         .fold(f64::INFINITY, f64::min);
                     if truth(a) == Truth::Empty && q_min > config.fsm.eps_limit {
                         soft_positives += 1;
-                        soft_caught += usize::from(first_empty_is_soft(&out.events, a));
+                        soft_caught += usize::from(kind(&r, a) == "soft");
                     }
                 }
-                let mut r = r.clone();
-                r.events = out.events;
-                r.attempts = out.attempts;
                 replayed.push(r);
             }
             let refs: Vec<&EpisodeRecord> = replayed.iter().collect();
@@ -173,20 +171,6 @@ pub fn run(args: &ReplayDetectorArgs) -> Result<ReplayReport, EvalError> {
         rows,
         table,
     })
-}
-
-/// Whether the first empty-grasp event within attempt `a` is a soft one (as the report attributes reports).
-fn first_empty_is_soft(events: &[(usize, Event)], a: &GraspAttempt) -> bool {
-    events
-        .iter()
-        .find(|(s, e)| {
-            (a.step..a.end).contains(s)
-                && matches!(
-                    e,
-                    Event::HardEmptyGrasp { .. } | Event::SoftEmptyGrasp { .. }
-                )
-        })
-        .is_some_and(|(_, e)| matches!(e, Event::SoftEmptyGrasp { .. }))
 }
 
 fn ratio(a: usize, b: usize) -> String {

@@ -79,8 +79,10 @@ pub fn truth(a: &GraspAttempt) -> Truth {
     }
 }
 
-/// Which detector reported the empty grasp of an attempt: the first empty-grasp event in [step, end).
-fn kind(r: &EpisodeRecord, a: &GraspAttempt) -> &'static str {
+/// Which detector reported the empty grasp of an attempt: the first empty-grasp event in [step, end)
+/// (`hard`, `soft`, or `unmatched` when there is none).
+#[must_use]
+pub fn kind(r: &EpisodeRecord, a: &GraspAttempt) -> &'static str {
     let ev = r.events.iter().find(|(s, e)| {
         (a.step..a.end).contains(s)
             && matches!(
