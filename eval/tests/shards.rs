@@ -134,3 +134,79 @@ fn a_sigkilled_eval_resumes_without_loss_or_duplicates() {
         "same records as an uninterrupted run, none twice"
     );
 }
+
+/// Writes the episodes of `m` with the ids in `keep` as a manifest of their own at `out` (a part).
+fn part(m: &Path, keep: &[u64], out: &Path) -> PathBuf {
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(m).unwrap()).unwrap();
+    let eps = v["episodes"].as_array_mut().unwrap();
+    eps.retain(|e| keep.contains(&e["id"].as_u64().unwrap()));
+    std::fs::write(out, serde_json::to_string(&v).unwrap()).unwrap();
+    out.to_path_buf()
+}
+
+fn merge_cmd(m: &Path, out: &Path, results: &[&PathBuf], extra: &[&str]) -> std::process::Output {
+    Command::new(BIN)
+        .args(["merge", "--allow-missing", "--manifest"])
+        .arg(m)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .arg("--results")
+        .args(results)
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn runs_of_parts_of_a_manifest_merge_into_a_run_of_the_whole_and_a_foreign_part_is_refused() {
+    let d = dir("parts");
+    let m = manifest(&d);
+    let (pa, pb) = (
+        part(&m, &[0, 2], &d.join("part-a.json")),
+        part(&m, &[1, 3], &d.join("part-b.json")),
+    );
+    let (ra, rb) = (d.join("a.jsonl"), d.join("b.jsonl"));
+    for (p, r) in [(&pa, &ra), (&pb, &rb)] {
+        assert!(eval(p, r, &["--jobs", "1"]).status().unwrap().success());
+    }
+    // Without --parts the two are runs of other manifests than the whole.
+    let plain = merge_cmd(&m, &d.join("plain.jsonl"), &[&ra, &rb], &[]);
+    assert!(!plain.status.success(), "{plain:?}");
+    let merged = d.join("merged.jsonl");
+    let out = merge_cmd(&m, &merged, &[&ra, &rb], &["--parts"]);
+    assert!(out.status.success(), "{out:?}");
+    let mut want = read(&ra);
+    want.extend(read(&rb));
+    want.sort_by_key(EpisodeRecord::key);
+    assert_eq!(read(&merged), want, "every record of both parts, once");
+    let header = probeact_eval::benchmark::jsonl::read::<EpisodeRecord>(&merged)
+        .unwrap()
+        .header
+        .unwrap();
+    assert_eq!(
+        header.fingerprint.manifest_sha256,
+        probeact_eval::checksum::sha256_file(&m).unwrap(),
+        "the merged file is a run of the whole manifest"
+    );
+    // A part whose episode is not the whole's (another seed under the same id) is refused, named.
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&pb).unwrap()).unwrap();
+    v["episodes"][0]["seed"] = serde_json::json!(7);
+    let pc = d.join("part-c.json");
+    std::fs::write(&pc, serde_json::to_string(&v).unwrap()).unwrap();
+    let rc = d.join("c.jsonl");
+    assert!(eval(&pc, &rc, &["--jobs", "1"]).status().unwrap().success());
+    let bad = merge_cmd(&m, &d.join("bad.jsonl"), &[&ra, &rc], &["--parts"]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        !bad.status.success() && err.contains("differs") && err.contains("c.jsonl"),
+        "{err}"
+    );
+    assert!(!d.join("bad.jsonl").exists(), "nothing written");
+    // A part manifest changed after its run no longer hashes to what the run recorded.
+    std::fs::write(&pa, std::fs::read_to_string(&pb).unwrap()).unwrap();
+    let changed = merge_cmd(&m, &d.join("changed.jsonl"), &[&ra, &rb], &["--parts"]);
+    let err = String::from_utf8_lossy(&changed.stderr);
+    assert!(!changed.status.success() && err.contains("sha256"), "{err}");
+}

@@ -16,6 +16,10 @@ use crate::error::EvalError;
 /// The value of a merged header's `renderer` when its records ran on several.
 pub const MIXED: &str = "mixed";
 
+/// The fingerprint field that may differ between the files of a run split over parts of one manifest
+/// (`merge --parts`), each part checked against the whole by the caller.
+pub const MANIFEST_FIELD: &str = "manifest_sha256";
+
 /// Several results files read as one run.
 #[derive(Debug, Clone)]
 pub struct Combined {
@@ -26,6 +30,8 @@ pub struct Combined {
     pub records: Vec<EpisodeRecord>,
     /// For each record, the index in `paths` of the file it came from.
     pub origin: Vec<usize>,
+    /// Each file's own header, in `paths` order (`None`: written before headers).
+    pub headers: Vec<Option<ResultsHeader>>,
 }
 
 fn refuse(path: &Path, reason: String) -> EvalError {
@@ -42,13 +48,28 @@ fn refuse(path: &Path, reason: String) -> EvalError {
 /// first file's (with the fields), a header-less file beside others, or a duplicate (id, arm) (naming both
 /// files); [`EvalError::Config`] when the files hold no records (naming them).
 pub fn combine(paths: &[PathBuf], mixed_renderers: bool) -> Result<Combined, EvalError> {
+    combine_allowing(paths, mixed_renderers, &[])
+}
+
+/// As [`combine`], with the fingerprint fields named in `also_allowed` free to differ between the files too
+/// (e.g. [`MANIFEST_FIELD`] for `merge --parts`, which then checks each file's manifest itself).
+///
+/// # Errors
+/// As [`combine`].
+pub fn combine_allowing(
+    paths: &[PathBuf],
+    mixed_renderers: bool,
+    also_allowed: &[&str],
+) -> Result<Combined, EvalError> {
     let mut first: Option<(&Path, ResultsHeader)> = None;
     let mut seen: BTreeMap<(usize, Arm), &Path> = BTreeMap::new();
     let mut records = Vec::new();
     let mut origin = Vec::new();
     let mut renderers = BTreeSet::new();
+    let mut headers = Vec::with_capacity(paths.len());
     for (index, path) in paths.iter().enumerate() {
         let file = jsonl::read::<EpisodeRecord>(path)?;
+        headers.push(file.header.clone());
         match (&file.header, &first) {
             (None, _) if paths.len() > 1 => {
                 return Err(refuse(
@@ -65,8 +86,11 @@ pub fn combine(paths: &[PathBuf], mixed_renderers: bool) -> Result<Combined, Eva
             ),
             (Some(h), None) => first = Some((path, h.clone())),
             (Some(h), Some((p0, h0))) => {
-                let allowed: &[&str] = if mixed_renderers { &[RENDERER_FIELD] } else { &[] };
-                let fields = h.fingerprint.diff(&h0.fingerprint, allowed);
+                let mut allowed: Vec<&str> = also_allowed.to_vec();
+                if mixed_renderers {
+                    allowed.push(RENDERER_FIELD);
+                }
+                let fields = h.fingerprint.diff(&h0.fingerprint, &allowed);
                 if !fields.is_empty() {
                     let only_renderer = fields.iter().all(|f| f.starts_with("renderer:"));
                     return Err(refuse(
@@ -132,6 +156,7 @@ pub fn combine(paths: &[PathBuf], mixed_renderers: bool) -> Result<Combined, Eva
         header,
         records,
         origin,
+        headers,
     })
 }
 

@@ -1,15 +1,16 @@
 //! `probeact merge`: joins the results files of `eval --shard i/N` runs into one, rejecting duplicates and
 //! reporting every (episode, arm) of the manifest that no shard produced.
 
-use std::collections::BTreeSet;
-use std::path::PathBuf;
+use std::collections::{BTreeSet, HashMap};
+use std::path::{Path, PathBuf};
 
 use clap::Args;
-use probeact_sim_libero::perturb::Manifest;
+use probeact_sim_libero::perturb::{Episode, Manifest};
 
 use super::eval_cmd::{arms, check_records, jobs};
 use super::report::merge;
-use crate::benchmark::{Arm, EpisodeRecord};
+use crate::benchmark::combine::{combine_allowing, MANIFEST_FIELD};
+use crate::benchmark::{Arm, EpisodeRecord, ResultsHeader};
 use crate::error::EvalError;
 
 /// Options of `merge`.
@@ -34,6 +35,13 @@ pub struct MergeArgs {
     /// machine); each record keeps its own renderer and the report says which episodes ran where.
     #[arg(long)]
     pub mixed_renderers: bool,
+    /// The files ran on *parts* of `--manifest`: manifests of some of its episodes, each kept whole with its
+    /// id (a sample split by what one device call carries, say). Each file's own manifest, at the path its
+    /// header names (relative to the current directory), must hash to the sha256 its fingerprint records,
+    /// have `--manifest`'s config and hold only episodes equal to `--manifest`'s of the same id; the rest of
+    /// the fingerprints must agree. The merged file is a run of `--manifest`.
+    #[arg(long)]
+    pub parts: bool,
 }
 
 /// What the merge found.
@@ -43,6 +51,66 @@ pub struct MergeSummary {
     pub records: usize,
     /// (manifest id, arm) without a record.
     pub missing: Vec<(usize, Arm)>,
+}
+
+/// `merge --parts`: the manifest `header` names is a part of `whole` (at `whole_path`): the file its
+/// fingerprint hashed, with `whole`'s config, and every episode equal to `whole`'s of the same id.
+fn check_part(
+    results: &Path,
+    header: &ResultsHeader,
+    whole: &Manifest,
+    whole_path: &Path,
+) -> Result<(), EvalError> {
+    let part_path = PathBuf::from(&header.manifest);
+    let refuse = |reason: String| EvalError::Format {
+        path: results.to_path_buf(),
+        reason,
+    };
+    let sha = crate::checksum::sha256_file(&part_path).map_err(|e| {
+        refuse(format!(
+            "ran on the manifest {}, which cannot be read here ({e}); --parts checks each part against {}",
+            part_path.display(),
+            whole_path.display()
+        ))
+    })?;
+    if sha != header.fingerprint.manifest_sha256 {
+        return Err(refuse(format!(
+            "ran on a manifest with sha256 {}, but {} (the path its header names) now has sha256 {sha}",
+            header.fingerprint.manifest_sha256,
+            part_path.display()
+        )));
+    }
+    let part = Manifest::read_json(&part_path)?;
+    if part.config != whole.config {
+        return Err(refuse(format!(
+            "ran on {}, whose config differs from {}'s: it is not a part of that manifest",
+            part_path.display(),
+            whole_path.display()
+        )));
+    }
+    let by_id: HashMap<usize, &Episode> = whole.episodes.iter().map(|e| (e.id, e)).collect();
+    for e in &part.episodes {
+        match by_id.get(&e.id) {
+            Some(w) if *w == e => {}
+            Some(_) => {
+                return Err(refuse(format!(
+                    "ran on {}, whose episode {} differs from {}'s episode of that id",
+                    part_path.display(),
+                    e.id,
+                    whole_path.display()
+                )))
+            }
+            None => {
+                return Err(refuse(format!(
+                    "ran on {}, which holds episode {}, an id {} does not list",
+                    part_path.display(),
+                    e.id,
+                    whole_path.display()
+                )))
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Runs the command.
@@ -60,8 +128,12 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
             reason: format!("{} exists; merge writes a new file", args.out.display()),
         });
     }
-    let combined = merge(&args.results, args.mixed_renderers)?;
-    let Some(header) = combined.header else {
+    let combined = if args.parts {
+        combine_allowing(&args.results, args.mixed_renderers, &[MANIFEST_FIELD])?
+    } else {
+        merge(&args.results, args.mixed_renderers)?
+    };
+    let Some(mut header) = combined.header else {
         return Err(EvalError::Format {
             path: args.results[0].clone(),
             reason: "has no results header (written before headers existed): merge cannot check that the \
@@ -69,7 +141,19 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
                 .into(),
         });
     };
-    if header.fingerprint.manifest_sha256 != manifest_sha256 {
+    if args.parts {
+        for (path, h) in args.results.iter().zip(&combined.headers) {
+            // Header-less files were refused above (alone) or by combine (beside others).
+            if let Some(h) = h {
+                check_part(path, h, &manifest, &args.manifest)?;
+            }
+        }
+        header.manifest = args.manifest.display().to_string();
+        header
+            .fingerprint
+            .manifest_sha256
+            .clone_from(&manifest_sha256);
+    } else if header.fingerprint.manifest_sha256 != manifest_sha256 {
         return Err(EvalError::Format {
             path: args.results[0].clone(),
             reason: format!(
