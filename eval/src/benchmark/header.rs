@@ -31,6 +31,10 @@ pub struct PolicyPrint {
     /// Scripted expert: the memory-trap fault's seed (absent in files written before it existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub expert_memory_trap: Option<u64>,
+    /// Scripted expert: attempts per pick, when not the default 3 (absent in files written before it
+    /// existed, and whenever the default ran).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub expert_max_attempts: Option<u16>,
 }
 
 /// The protocol of an episode.
@@ -209,6 +213,7 @@ pub(crate) fn sample_fingerprint() -> Fingerprint {
             image_size: None,
             expert_grasp_offset: None,
             expert_memory_trap: None,
+            expert_max_attempts: None,
         },
         probe_sha256: None,
         probe_layer: None,

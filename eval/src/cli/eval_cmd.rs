@@ -379,6 +379,12 @@ fn fingerprint(
                 PolicyKind::Expert => args.policy.expert_memory_trap,
                 _ => None,
             },
+            expert_max_attempts: match args.policy.policy {
+                PolicyKind::Expert => args.policy.expert_max_attempts.filter(|&n| {
+                    usize::from(n) != crate::policy::expert::ExpertConfig::default().max_attempts
+                }),
+                _ => None,
+            },
         },
         probe_sha256,
         probe_layer: (perception == PerceptionSource::Probe).then_some(probe_layer),

@@ -66,6 +66,11 @@ pub struct PolicyArgs {
     /// `MemoryTrap`). Excludes `--expert-grasp-offset`.
     #[arg(long, conflicts_with = "expert_grasp_offset")]
     pub expert_memory_trap: Option<u64>,
+    /// Scripted expert only: grasp attempts per pick before it gives the pick up (default 3, the nominal
+    /// expert's). The memory-trap control spends its first attempts at the memorised point, and the chain
+    /// makes a zone only after the second failure there, so with 3 only one attempt is left for the object.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..=100))]
+    pub expert_max_attempts: Option<u16>,
 }
 
 /// A policy made from [`PolicyArgs`].
@@ -97,6 +102,7 @@ impl PolicyArgs {
             secret_file: None,
             expert_grasp_offset: None,
             expert_memory_trap: None,
+            expert_max_attempts: None,
         }
     }
 
@@ -204,6 +210,9 @@ impl PolicyArgs {
                         seed,
                         ..MemoryTrap::default()
                     }));
+                }
+                if let Some(n) = self.expert_max_attempts {
+                    c.max_attempts = usize::from(n);
                 }
                 Built {
                     policy: Box::new(ScriptedExpert::new(c)),

@@ -30,6 +30,10 @@ pub enum ExpertFault {
 /// actions in a row while still more than 1.5 cm from it (a barrier, or anything else in the way), the expert
 /// falls back to the object it sees and plans the true grasp for the rest of that pick.
 ///
+/// Attempts are the expert's own ([`ExpertConfig::max_attempts`], 3 by default, `--expert-max-attempts` on
+/// the command line): the ones spent at the memorised point count, so with 3 and a chain that makes a zone
+/// after the second failure at one spot, one attempt is left for the object.
+///
 /// The draw is a function of [`seed`], the pick's index and the object's initial position (to the
 /// millimetre), so both arms of a paired episode meet the same trap, and different scenes different ones.
 ///
