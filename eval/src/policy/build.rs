@@ -106,6 +106,42 @@ impl PolicyArgs {
         }
     }
 
+    /// The scripted expert's config from the `--expert-*` flags.
+    ///
+    /// # Errors
+    /// [`EvalError::Config`] naming the flag: a grasp offset that is not 3 finite numbers, or both faults.
+    pub fn expert_config(&self) -> Result<ExpertConfig, EvalError> {
+        let mut c = ExpertConfig::default();
+        if let Some(v) = &self.expert_grasp_offset {
+            let [x, y, z] = v.as_slice() else {
+                return Err(cfg(
+                    "--expert-grasp-offset",
+                    format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
+                ));
+            };
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
+            }
+            c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
+        }
+        if let Some(seed) = self.expert_memory_trap {
+            if c.fault.is_some() {
+                return Err(cfg(
+                    "--expert-memory-trap",
+                    "cannot be combined with --expert-grasp-offset",
+                ));
+            }
+            c.fault = Some(ExpertFault::MemoryTrap(MemoryTrap {
+                seed,
+                ..MemoryTrap::default()
+            }));
+        }
+        if let Some(n) = self.expert_max_attempts {
+            c.max_attempts = usize::from(n);
+        }
+        Ok(c)
+    }
+
     /// The weight file: `--weights`, else `default`.
     ///
     /// # Errors
@@ -186,34 +222,7 @@ impl PolicyArgs {
                 }
             }
             PolicyKind::Expert => {
-                let mut c = ExpertConfig::default();
-                if let Some(v) = &self.expert_grasp_offset {
-                    let [x, y, z] = v.as_slice() else {
-                        return Err(cfg(
-                            "--expert-grasp-offset",
-                            format!("expected dx,dy,dz (3 numbers), got {}", v.len()),
-                        ));
-                    };
-                    if !v.iter().all(|c| c.is_finite()) {
-                        return Err(cfg("--expert-grasp-offset", format!("{v:?} is not finite")));
-                    }
-                    c.fault = Some(ExpertFault::GraspOffset(Vector3::new(*x, *y, *z)));
-                }
-                if let Some(seed) = self.expert_memory_trap {
-                    if c.fault.is_some() {
-                        return Err(cfg(
-                            "--expert-memory-trap",
-                            "cannot be combined with --expert-grasp-offset",
-                        ));
-                    }
-                    c.fault = Some(ExpertFault::MemoryTrap(MemoryTrap {
-                        seed,
-                        ..MemoryTrap::default()
-                    }));
-                }
-                if let Some(n) = self.expert_max_attempts {
-                    c.max_attempts = usize::from(n);
-                }
+                let c = self.expert_config()?;
                 Built {
                     policy: Box::new(ScriptedExpert::new(c)),
                     image_size: None,
@@ -258,5 +267,21 @@ mod tests {
             "a given flag wins"
         );
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn expert_flags_reach_the_expert_config() {
+        let mut args = PolicyArgs::new(PolicyKind::Expert);
+        assert_eq!(
+            args.expert_config().unwrap().max_attempts,
+            ExpertConfig::default().max_attempts
+        );
+        args.expert_max_attempts = Some(5);
+        args.expert_memory_trap = Some(1);
+        let c = args.expert_config().unwrap();
+        assert_eq!(c.max_attempts, 5);
+        assert!(matches!(c.fault, Some(ExpertFault::MemoryTrap(t)) if t.seed == 1));
+        args.expert_grasp_offset = Some(vec![0.06, 0.0]);
+        assert!(args.expert_config().is_err(), "two numbers and two faults");
     }
 }
