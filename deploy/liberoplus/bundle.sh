@@ -45,3 +45,11 @@ xz -T2 -6 -c .deps/mujoco/lib/libmujoco.so.3.* > "$D/libmujoco.so.xz"
 cp "$M" "$D/manifest.json"
 cp deploy/liberoplus/run.sh "$D/run.sh"
 echo "$(wc -l < "$W/files") files from .deps/; $(du -sh "$D" | cut -f1) in $D" >&2
+# A device call carries the working tree (tracked and untracked-not-ignored files) and the bundle, 64 MiB in
+# all. Say when this bundle and the tree are over that, with the largest tracked files.
+tree=$(git ls-files -z --cached --others --exclude-standard | xargs -0 stat -c %s 2>/dev/null | awk '{s+=$1} END {print s+0}')
+bundle=$(du -sb "$D" | cut -f1)
+if [ $((tree + bundle)) -gt $((64 * 1024 * 1024)) ]; then
+  echo "warning: the working tree ($((tree / 1048576)) MiB) and $D ($((bundle / 1048576)) MiB) are over the 64 MiB a device call carries; the largest tracked files:" >&2
+  git ls-files -z | xargs -0 stat -c '%s %n' 2>/dev/null | sort -rn | head -n 5 >&2
+fi
