@@ -27,7 +27,7 @@ export PROBEACT_DEPS=/tmp/deps MUJOCO_GL=egl OMP_NUM_THREADS=1
 V=/usr/local/nvidia/share/glvnd/egl_vendor.d/10_nvidia.json
 [ -f $V ] && export __EGL_VENDOR_LIBRARY_FILENAMES=$V
 nvidia-smi -L; nproc; el "setup done"
-/tmp/bin/render_golden $B/golden /tmp/img > "$OUT/render_golden.txt" 2>&1; cat "$OUT/render_golden.txt"
+mkdir -p /tmp/img; /tmp/bin/render_golden $B/golden /tmp/img > "$OUT/render_golden.txt" 2>&1; cat "$OUT/render_golden.txt"
 cp /tmp/img/*spatial*.png "$OUT/" 2>/dev/null
 el "render_golden done"
 pids=()

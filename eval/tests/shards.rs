@@ -210,3 +210,154 @@ fn runs_of_parts_of_a_manifest_merge_into_a_run_of_the_whole_and_a_foreign_part_
     let err = String::from_utf8_lossy(&changed.stderr);
     assert!(!changed.status.success() && err.contains("sha256"), "{err}");
 }
+
+#[test]
+fn runs_of_separate_arms_merge_into_one_paired_run_and_another_chain_is_refused() {
+    let d = dir("separate-arms");
+    let m = manifest(&d);
+    let (rb, rp) = (d.join("baseline.jsonl"), d.join("probeact.jsonl"));
+    for (arm, r) in [("baseline", &rb), ("probeact", &rp)] {
+        assert!(eval(&m, r, &["--jobs", "1", "--arms", arm])
+            .status()
+            .unwrap()
+            .success());
+    }
+    // Without --separate-arms the two are different runs (their arms differ).
+    let plain = merge_cmd(&m, &d.join("plain.jsonl"), &[&rb, &rp], &[]);
+    let err = String::from_utf8_lossy(&plain.stderr);
+    assert!(!plain.status.success() && err.contains("arms"), "{err}");
+    let merged = d.join("merged.jsonl");
+    let out = merge_cmd(&m, &merged, &[&rb, &rp], &["--separate-arms"]);
+    assert!(out.status.success(), "{out:?}");
+    let mut want = read(&rb);
+    want.extend(read(&rp));
+    want.sort_by_key(EpisodeRecord::key);
+    assert_eq!(read(&merged), want, "every record of both runs, once");
+    let header = probeact_eval::benchmark::jsonl::read::<EpisodeRecord>(&merged)
+        .unwrap()
+        .header
+        .unwrap();
+    assert_eq!(
+        header.fingerprint.arms,
+        vec![
+            probeact_eval::benchmark::Arm::Baseline,
+            probeact_eval::benchmark::Arm::Probeact
+        ]
+    );
+    // A ProbeAct run under another chain config is not the other arm of this run.
+    let cfg = d.join("chain.toml");
+    std::fs::write(&cfg, "[fsm]\nrearm_on_reopen = true\n").unwrap();
+    let rc = d.join("other-chain.jsonl");
+    assert!(eval(
+        &m,
+        &rc,
+        &[
+            "--jobs",
+            "1",
+            "--arms",
+            "probeact",
+            "--config",
+            cfg.to_str().unwrap()
+        ]
+    )
+    .status()
+    .unwrap()
+    .success());
+    let bad = merge_cmd(&m, &d.join("bad.jsonl"), &[&rb, &rc], &["--separate-arms"]);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(
+        !bad.status.success()
+            && err.contains("rearm_on_reopen")
+            && err.contains("other-chain.jsonl"),
+        "{err}"
+    );
+    assert!(!d.join("bad.jsonl").exists(), "nothing written");
+}
+
+#[test]
+fn compare_sets_two_runs_of_one_arm_side_by_side_and_refuses_another_experiment() {
+    let d = dir("compare");
+    let m = manifest(&d);
+    let (r1, r2) = (d.join("one.jsonl"), d.join("two.jsonl"));
+    for r in [&r1, &r2] {
+        assert!(eval(&m, r, &["--jobs", "1", "--arms", "baseline"])
+            .status()
+            .unwrap()
+            .success());
+    }
+    let md = d.join("compare.md");
+    let out = Command::new(BIN)
+        .args(["compare", "--a"])
+        .arg(&r1)
+        .arg("--b")
+        .arg(&r2)
+        .arg("--out")
+        .arg(&md)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
+    let text = std::fs::read_to_string(&md).unwrap();
+    let n = read(&r1).len();
+    let ok = read(&r1).iter().filter(|r| r.success).count();
+    // The same episodes on the same machine: every outcome and step count agrees.
+    let all = text.lines().find(|l| l.starts_with("| **all**")).unwrap();
+    assert!(
+        all.starts_with(&format!("| **all** | {n} | {ok}/{n},"))
+            && all.ends_with(&format!("| 0 | 0 | {n} | 1.000 |")),
+        "{all}"
+    );
+    assert!(
+        text.contains("Outcomes that differ (manifest ids): none"),
+        "{text}"
+    );
+    // Every record names the machine that ran it; resuming a file begun on another machine says so.
+    assert!(read(&r1)
+        .iter()
+        .all(|r| r.machine.as_deref().is_some_and(|m| m.ends_with(" cores"))));
+    let edited = std::fs::read_to_string(&r1).unwrap().replacen(
+        "\"machine\":\"",
+        "\"machine\":\"Another CPU, 64 cores; was ",
+        1,
+    );
+    std::fs::write(&r1, edited).unwrap();
+    let resumed = eval(&m, &r1, &["--jobs", "1", "--arms", "baseline"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&resumed.stderr);
+    assert!(
+        resumed.status.success()
+            && err.contains("holds records of another machine (1 on Another CPU"),
+        "{err}"
+    );
+    // A run under another chain config is another experiment: refused unless asked, with the field named.
+    let cfg = d.join("chain.toml");
+    std::fs::write(&cfg, "[fsm]\nrearm_on_reopen = true\n").unwrap();
+    let r3 = d.join("three.jsonl");
+    assert!(eval(
+        &m,
+        &r3,
+        &[
+            "--jobs",
+            "1",
+            "--arms",
+            "baseline",
+            "--config",
+            cfg.to_str().unwrap()
+        ]
+    )
+    .status()
+    .unwrap()
+    .success());
+    let refused = Command::new(BIN)
+        .args(["compare", "--a"])
+        .arg(&r1)
+        .arg("--b")
+        .arg(&r3)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(
+        !refused.status.success() && err.contains("rearm_on_reopen") && err.contains("--any-run"),
+        "{err}"
+    );
+}

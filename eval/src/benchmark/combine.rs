@@ -160,24 +160,32 @@ pub fn combine_allowing(
     })
 }
 
-/// A Markdown section saying which episodes ran on which renderer, when they ran on more than one.
+/// A Markdown section saying which episodes ran on which renderer and machine, when they ran on more than
+/// one (records written before the machine was kept count as `unrecorded`).
 pub fn renderer_section(records: &[EpisodeRecord]) -> Option<String> {
-    let mut by: BTreeMap<&str, BTreeSet<usize>> = BTreeMap::new();
+    let mut by: BTreeMap<(&str, &str), BTreeSet<usize>> = BTreeMap::new();
     for r in records {
-        by.entry(r.renderer.as_deref().unwrap_or("unrecorded"))
-            .or_default()
-            .insert(r.id);
+        by.entry((
+            r.renderer.as_deref().unwrap_or("unrecorded"),
+            r.machine.as_deref().unwrap_or("unrecorded"),
+        ))
+        .or_default()
+        .insert(r.id);
     }
     if by.len() < 2 {
         return None;
     }
     let mut s = String::from(
-        "## Where episodes ran\n\nThe records come from more than one renderer (a run split over machines); \
-         success can differ between renderers, so compare them per renderer before reading the totals.\n\n\
-         | renderer | episodes | manifest ids |\n|---|---|---|\n",
+        "## Where episodes ran\n\nThe records come from more than one renderer or machine (a run split over \
+         machines); success can differ between them, so compare them per renderer and machine before reading \
+         the totals.\n\n| renderer | machine | episodes | manifest ids |\n|---|---|---|---|\n",
     );
-    for (renderer, ids) in by {
-        s += &format!("| {renderer} | {} | {} |\n", ids.len(), ranges(&ids));
+    for ((renderer, machine), ids) in by {
+        s += &format!(
+            "| {renderer} | {machine} | {} | {} |\n",
+            ids.len(),
+            ranges(&ids)
+        );
     }
     s.push('\n');
     Some(s)

@@ -89,6 +89,10 @@ pub struct Fingerprint {
 /// `--mixed-renderers`.
 pub const RENDERER_FIELD: &str = "renderer";
 
+/// The fingerprint field that may differ between runs of separate arms of one experiment (a baseline run and
+/// a ProbeAct run of the same manifest), with `merge --separate-arms`.
+pub const ARMS_FIELD: &str = "arms";
+
 impl Fingerprint {
     /// Each field where `self` (the file's) and `ours` differ, as `path: theirs → ours` (nested fields
     /// dotted: `intervention.fsm.rho_enter: 0.1 → 0.08`), skipping the fields named in `allowed`.

@@ -10,6 +10,7 @@
 //! | [`combine`] | several results files read as one run (`merge`, `report`) |
 //! | [`header`] | [`ResultsHeader`] and [`Fingerprint`]: which run a results file holds |
 //! | [`jsonl`] | [`Results`]: append-only, crash-repairing results file that resumes only its own run |
+//! | [`machine`] | which CPU ran a record ([`machine::this_machine`]) |
 //! | [`liberoplus`] | LIBERO-plus's own variants: their environment and record ([`liberoplus::LiberoPlusRuns`]) |
 //! | [`trace`] | [`trace::Trace`]: per-step JSONL of one episode (`eval --trace`) |
 //! | [`replay`] | a passive chain's trace replayed through the detector under another config |
@@ -19,6 +20,7 @@ pub mod episode;
 pub mod header;
 pub mod jsonl;
 pub mod liberoplus;
+pub mod machine;
 pub mod pool;
 pub mod record;
 pub mod replay;

@@ -189,6 +189,11 @@ pub struct EpisodeRecord {
     /// cameras), so a run split over machines says which episodes ran where (absent in older records).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub renderer: Option<String>,
+    /// The machine that ran it ([`super::machine::this_machine`]: the CPU model and its logical cores, e.g.
+    /// `AMD EPYC, 2 cores`), so a run split over machines says which ran where; BcPolicy's actions were
+    /// seen to differ between two CPUs on the same episodes (absent in records written before it was kept).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub machine: Option<String>,
     /// The protocol it ran under (absent in records written before it was recorded: one query per step at
     /// the suite's limit).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -305,6 +310,7 @@ impl EpisodeRecord {
             chain_us: 0.0,
             policy_us: 0.0,
             renderer: None,
+            machine: None,
             protocol: None,
             oracle_noise_m: None,
             privileged_flush_target: None,

@@ -659,6 +659,20 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
     let split = manifest.config.split.clone();
     let subtasks = 1;
     let renderer = header.fingerprint.renderer.clone();
+    let machine = crate::benchmark::machine::this_machine();
+    let others = crate::benchmark::machine::elsewhere(&old, &machine);
+    if !others.is_empty() {
+        eprintln!(
+            "warning: {} holds records of another machine ({}); this one is {machine}. The same episodes \
+             were seen to give other records on another CPU: compare per machine (every record says which)",
+            args.out.display(),
+            others
+                .iter()
+                .map(|(m, n)| format!("{n} on {m}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     let r = run_pool(
         todo,
         args.jobs,
@@ -677,6 +691,7 @@ pub fn run(args: &EvalArgs) -> Result<EvalSummary, EvalError> {
                 recordings.as_ref(),
             );
             rec.renderer = Some(renderer.clone());
+            rec.machine = Some(machine.clone());
             rec
         },
         |rec: EpisodeRecord| {

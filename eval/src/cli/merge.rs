@@ -10,6 +10,7 @@ use probeact_sim_libero::perturb::{Episode, Manifest};
 use super::eval_cmd::{arms, check_records, jobs};
 use super::report::merge;
 use crate::benchmark::combine::{combine_allowing, MANIFEST_FIELD};
+use crate::benchmark::header::ARMS_FIELD;
 use crate::benchmark::{Arm, EpisodeRecord, ResultsHeader};
 use crate::error::EvalError;
 
@@ -42,6 +43,14 @@ pub struct MergeArgs {
     /// the fingerprints must agree. The merged file is a run of `--manifest`.
     #[arg(long)]
     pub parts: bool,
+    /// The files are runs of *separate arms* of one experiment: a baseline run and a ProbeAct run of the
+    /// same manifest, each with its own `--arms` (say, one device call each). Their fingerprints may differ
+    /// in `arms` only (besides what `--mixed-renderers` and `--parts` allow); every record's arm must be one
+    /// its own file's header lists, no (episode, arm) may be in two files, and the merged header lists every
+    /// arm. The pairs are then as paired as those of one run: same manifest (episodes, seeds), policy, chain
+    /// and protocol.
+    #[arg(long)]
+    pub separate_arms: bool,
 }
 
 /// What the merge found.
@@ -113,6 +122,36 @@ fn check_part(
     Ok(())
 }
 
+/// `merge --separate-arms`: every arm of the files' headers (in [`Arm`]'s order), each record's arm one of
+/// its own file's.
+fn separate_arms(
+    paths: &[PathBuf],
+    headers: &[Option<ResultsHeader>],
+    records: &[EpisodeRecord],
+    origin: &[usize],
+) -> Result<Vec<Arm>, EvalError> {
+    let mut all = BTreeSet::new();
+    for h in headers.iter().flatten() {
+        all.extend(h.fingerprint.arms.iter().copied());
+    }
+    for (r, &o) in records.iter().zip(origin) {
+        let listed = headers[o]
+            .as_ref()
+            .is_some_and(|h| h.fingerprint.arms.contains(&r.arm));
+        if !listed {
+            return Err(EvalError::Format {
+                path: paths[o].clone(),
+                reason: format!(
+                    "holds a record of arm {} (episode {}), an arm its header does not list",
+                    r.arm.name(),
+                    r.id
+                ),
+            });
+        }
+    }
+    Ok(all.into_iter().collect())
+}
+
 /// Runs the command.
 ///
 /// # Errors
@@ -128,10 +167,17 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
             reason: format!("{} exists; merge writes a new file", args.out.display()),
         });
     }
-    let combined = if args.parts {
-        combine_allowing(&args.results, args.mixed_renderers, &[MANIFEST_FIELD])?
-    } else {
+    let mut allowed = Vec::new();
+    if args.parts {
+        allowed.push(MANIFEST_FIELD);
+    }
+    if args.separate_arms {
+        allowed.push(ARMS_FIELD);
+    }
+    let combined = if allowed.is_empty() {
         merge(&args.results, args.mixed_renderers)?
+    } else {
+        combine_allowing(&args.results, args.mixed_renderers, &allowed)?
     };
     let Some(mut header) = combined.header else {
         return Err(EvalError::Format {
@@ -162,6 +208,19 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
                 args.manifest.display()
             ),
         });
+    } else {
+        // The same file (its sha256 checked) at the path given here: the shards' headers name where it was
+        // on the machine that ran them (a device's unpacked bundle, say), which a later `merge --parts`
+        // of this file must be able to open.
+        header.manifest = args.manifest.display().to_string();
+    }
+    if args.separate_arms {
+        header.fingerprint.arms = separate_arms(
+            &args.results,
+            &combined.headers,
+            &combined.records,
+            &combined.origin,
+        )?;
     }
     for (i, p) in args.results.iter().enumerate() {
         let mine: Vec<EpisodeRecord> = combined

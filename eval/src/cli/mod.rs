@@ -2,6 +2,7 @@
 
 pub mod bc_eval;
 pub mod collect_demos;
+pub mod compare;
 pub mod demo;
 pub mod eval_cmd;
 pub mod expert_eval;
@@ -72,6 +73,8 @@ pub enum Command {
     ReplayDetector(replay_detector::ReplayDetectorArgs),
     /// Joins sharded results files, rejecting duplicates and listing missing episodes.
     Merge(merge::MergeArgs),
+    /// Two runs of the same episodes and arm (two machines or renderers), outcome for outcome.
+    Compare(compare::CompareArgs),
     /// Writes a deterministic benchmark manifest (JSON).
     Manifest(manifest::ManifestArgs),
     /// One episode as an animated GIF of agentview with tracks, zones, phase and events drawn in.
@@ -182,6 +185,7 @@ pub fn main() -> Result<(), crate::EvalError> {
         Command::Report(args) => report::run(&args).map(|_| ()),
         Command::ReplayDetector(args) => replay_detector::run(&args).map(|_| ()),
         Command::Merge(args) => merge::run(&args).map(|_| ()),
+        Command::Compare(args) => compare::run(&args).map(|_| ()),
         Command::Manifest(args) => manifest::run(&args).map(|_| ()),
         Command::Video(args) => video::run(&args).map(|_| ()),
     }
