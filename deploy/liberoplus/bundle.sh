@@ -51,5 +51,7 @@ tree=$(git ls-files -z --cached --others --exclude-standard | xargs -0 stat -c %
 bundle=$(du -sb "$D" | cut -f1)
 if [ $((tree + bundle)) -gt $((64 * 1024 * 1024)) ]; then
   echo "warning: the working tree ($((tree / 1048576)) MiB) and $D ($((bundle / 1048576)) MiB) are over the 64 MiB a device call carries; the largest tracked files:" >&2
-  git ls-files -z | xargs -0 stat -c '%s %n' 2>/dev/null | sort -rn | head -n 5 >&2
+  # `|| true`: head closing the pipe early is SIGPIPE for sort, which pipefail would make this script's status.
+  git ls-files -z | xargs -0 stat -c '%s %n' 2>/dev/null | sort -rn | head -n 5 >&2 || true
+  echo "deploy/liberoplus/slim.sh removes what a call never reads from the working tree (slim.sh restore brings it back)" >&2
 fi

@@ -8,13 +8,15 @@
 #   deploy/liberoplus/slim.sh [slim|restore]
 set -euo pipefail
 cd "$(git rev-parse --show-toplevel)"
-size() { git ls-files -z | xargs -0 stat -c %s 2>/dev/null | awk '{s+=$1} END {printf "%.1f MB", s/1e6}'; }
+# stat fails on the files already removed (xargs then exits 123): that is expected, not an error.
+tracked() { git ls-files -z | xargs -0 stat -c '%s %n' 2>/dev/null || true; }
+size() { tracked | awk '{s+=$1} END {printf "%.1f MB", s/1e6}'; }
 case "${1:-slim}" in
   slim)
     git ls-files -z results | xargs -0 -r rm -f
     git ls-files -z '*.mp4' | xargs -0 -r rm -f
-    git ls-files -z | xargs -0 stat -c '%s %n' 2>/dev/null | awk '$1 > 1000000 {print $2}' \
-      | grep -v '^eval/weights/' | xargs -r rm -f
+    tracked | awk '$1 > 1000000 {print $2}' \
+      | { grep -v '^eval/weights/' || true; } | xargs -r rm -f
     echo "tracked files left in the working tree: $(size); missing: $(git ls-files -d | wc -l) (restore: $0 restore)"
     ;;
   restore)
