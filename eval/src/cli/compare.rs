@@ -10,7 +10,7 @@ use clap::Args;
 
 use super::eval_cmd::arms;
 use crate::benchmark::combine::{combine, Combined};
-use crate::benchmark::header::RENDERER_FIELD;
+use crate::benchmark::header::{ARMS_FIELD, RENDERER_FIELD};
 use crate::benchmark::EpisodeRecord;
 use crate::error::EvalError;
 use crate::report::stats::{mcnemar_exact, wilson};
@@ -42,7 +42,7 @@ pub struct CompareArgs {
 pub struct Comparison {
     /// Episodes in both runs.
     pub paired: usize,
-    /// Successes in `a` and in `b`.
+    /// Successes in `a`.
     pub success_a: usize,
     /// Successes in `b`.
     pub success_b: usize,
@@ -129,7 +129,7 @@ pub fn run(args: &CompareArgs) -> Result<(String, Comparison), EvalError> {
     let diff = match (&a.header, &b.header) {
         (Some(x), Some(y)) => x
             .fingerprint
-            .diff(&y.fingerprint, &[RENDERER_FIELD, "arms"]),
+            .diff(&y.fingerprint, &[RENDERER_FIELD, ARMS_FIELD]),
         _ => vec![
             "a file has no results header: nothing shows the runs are of one experiment".into(),
         ],
@@ -179,7 +179,7 @@ pub fn run(args: &CompareArgs) -> Result<(String, Comparison), EvalError> {
     }
     let mut md = format!(
         "## {} arm: run a against run b, outcome for outcome\n\n- a: {} ({})\n- b: {} ({})\n- fingerprint \
-         differences beyond the renderer: {}\n\n| row | paired | a success [95 % CI] | b success | a only | b only \
+         differences beyond the renderer and the arms: {}\n\n| row | paired | a success [95 % CI] | b success | a only | b only \
          | same outcome and steps | exact McNemar p |\n|---|---|---|---|---|---|---|---|\n",
         arm.name(),
         args.a.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "),
@@ -205,10 +205,7 @@ pub fn run(args: &CompareArgs) -> Result<(String, Comparison), EvalError> {
     );
     print!("{md}");
     if let Some(out) = &args.out {
-        std::fs::write(out, &md).map_err(|source| EvalError::Io {
-            path: out.clone(),
-            source,
-        })?;
+        crate::output::write_atomic(out, md.as_bytes())?;
     }
     Ok((md, total))
 }

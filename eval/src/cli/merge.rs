@@ -8,7 +8,6 @@ use clap::Args;
 use probeact_sim_libero::perturb::{Episode, Manifest};
 
 use super::eval_cmd::{arms, check_records, jobs};
-use super::report::merge;
 use crate::benchmark::combine::{combine_allowing, MANIFEST_FIELD};
 use crate::benchmark::header::ARMS_FIELD;
 use crate::benchmark::{Arm, EpisodeRecord, ResultsHeader};
@@ -174,11 +173,7 @@ pub fn run(args: &MergeArgs) -> Result<MergeSummary, EvalError> {
     if args.separate_arms {
         allowed.push(ARMS_FIELD);
     }
-    let combined = if allowed.is_empty() {
-        merge(&args.results, args.mixed_renderers)?
-    } else {
-        combine_allowing(&args.results, args.mixed_renderers, &allowed)?
-    };
+    let combined = combine_allowing(&args.results, args.mixed_renderers, &allowed)?;
     let Some(mut header) = combined.header else {
         return Err(EvalError::Format {
             path: args.results[0].clone(),
