@@ -9,7 +9,9 @@
 //! ```
 //!
 //! `and` therefore splits clauses only where a verb follows; elsewhere it joins items (`both the soup and the
-//! sauce`), joins adjectives (`the yellow and white mug`), or closes `between the plate and the ramekin`.
+//! sauce`), joins adjectives (`the yellow and white mug`), or closes `between the plate and the ramekin`. With no
+//! `and`, a destination's landmark may still end before a gapped second item (`place white mug on plate chocolate
+//! pudding to right`, `Cursor::gap_at`).
 
 use crate::error::ParseError;
 use crate::lexer::{COMMA, STOP};
@@ -201,6 +203,8 @@ pub(crate) fn parse_clause(
         kind,
         in_modifier: false,
         in_landmark: false,
+        bare_object: false,
+        gapped: false,
     };
     let mut particle: Option<Action> = None;
     if let Some(a) = cur.peek().and_then(|w| particle_action(kind, w)) {
@@ -209,10 +213,18 @@ pub(crate) fn parse_clause(
     }
     let mut items = Vec::new();
     let mut quants = Vec::new();
+    // Items read after a gapped landmark (`… on plate chocolate pudding to right`): no `and` joined them.
+    let mut gapped = 0;
     loop {
         let (item, quant) = cur.item()?;
         items.push(item);
         quants.push(quant);
+        // `place white mug on plate chocolate pudding to right`: the landmark ended before a gapped object, which
+        // is the next item, placed by the same verb.
+        if cur.gapped {
+            gapped += 1;
+            continue;
+        }
         while let Some(p) = cur.particle_here() {
             particle = particle.or(p);
             cur.at += 1;
@@ -289,7 +301,7 @@ pub(crate) fn parse_clause(
             })
         }
     };
-    apply_quantities(&mut items, &quants, max_count)?;
+    apply_quantities(&mut items, &quants, gapped, max_count)?;
     Ok(Some(Clause {
         index,
         verb,
@@ -298,13 +310,16 @@ pub(crate) fn parse_clause(
     }))
 }
 
-/// `both A and B` → one of each; `both moka pots` → two `moka pot`; `three bowls` → three `bowl`.
+/// `both A and B` → one of each; `both moka pots` → two `moka pot`; `three bowls` → three `bowl`. `gapped` items
+/// (placed beside a landmark, not joined by `and`) coordinate nothing: `put both bowls on plate chocolate pudding to
+/// right` still moves two bowls.
 fn apply_quantities(
     items: &mut [Item],
     quants: &[Option<Quantifier>],
+    gapped: usize,
     max_count: usize,
 ) -> Result<(), ParseError> {
-    let coordinated = items.len() > 1;
+    let coordinated = items.len() > 1 + gapped;
     for (item, quant) in items.iter_mut().zip(quants) {
         let n = match quant {
             Some(Quantifier::Both) if coordinated => 1,

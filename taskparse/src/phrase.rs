@@ -28,6 +28,35 @@ pub(crate) struct Cursor<'a> {
     /// Reading a landmark, where a colour after the head noun starts the next, unpunctuated object (`on the left
     /// plate yellow and white mug on the right plate`) rather than coordinating adjectives.
     pub in_landmark: bool,
+    /// Whether the item being read is a noun phrase written with no determiner (`place white mug on …`): in such
+    /// telegraphic text a gapped second object goes without one too ([`Cursor::gap_at`]).
+    pub bare_object: bool,
+    /// Set when the item just read ended its destination's landmark before a gapped object (`place white mug on
+    /// plate chocolate pudding to right`): the clause reads that object as its next item, with no `and` before it.
+    pub gapped: bool,
+}
+
+/// The length of a noun phrase's first noun with what comes before it and the `of` phrases after it: `plate` of
+/// `plate chocolate pudding`, `white plate` of `white plate pudding`, `top of cabinet` of `top of cabinet box`;
+/// `None` when no word of it is a noun (all colours, materials, sizes and positions).
+fn first_noun_end(words: &[String]) -> Option<usize> {
+    let of = |k: usize| words.get(k).is_some_and(|w| w == "of");
+    let modifier = |w: &str| is_coordinable_adjective(w) || is_position_word(w) || w == "and";
+    let mut k = 0;
+    loop {
+        // `top of …`: a position word before `of` is the noun.
+        while k < words.len() && modifier(&words[k]) && !of(k + 1) {
+            k += 1;
+        }
+        if k >= words.len() {
+            return None;
+        }
+        k += 1;
+        if !of(k) {
+            return Some(k);
+        }
+        k += 1;
+    }
 }
 
 /// Words after which a noun phrase is a description (`the dessert made of cocoa and milk`, `the can containing
@@ -231,8 +260,21 @@ impl<'a> Cursor<'a> {
             let describing = !matches!(prep.kind, PrepKind::Rel(_)) || after_marker;
             let outer = self.in_modifier;
             self.in_modifier = outer || describing;
-            let land = self.landmark(prep);
+            let land_start = self.at;
+            let mut land = self.landmark(prep);
             self.in_modifier = outer;
+            // The item's first spatial phrase, at the top of a placing clause: where its landmark may end before a
+            // gapped second object.
+            let earlier_place = pps.iter().any(|p: &Pp| p.relation().is_some());
+            let destination =
+                !(relative || negated || describing || outer || self.in_landmark || earlier_place);
+            if let (true, Landmark::Phrase(words)) = (destination, &mut land) {
+                if let Some(k) = self.gap_at(prep, land_start, words) {
+                    words.truncate(k);
+                    self.at = land_start + k;
+                    self.gapped = true;
+                }
+            }
             pps.push(Pp {
                 prep,
                 text,
@@ -240,8 +282,64 @@ impl<'a> Cursor<'a> {
                 relative,
                 land,
             });
+            if self.gapped {
+                break;
+            }
         }
         pps
+    }
+
+    /// Gapping with no punctuation: `place white mug on plate chocolate pudding to right`, `the mug goes on the
+    /// plate the pudding to the right of it`. A placing verb's destination landmark (`words`, read from
+    /// `self.words[start..]`) that runs on into a second noun phrase, followed by a direction whose landmark is
+    /// left to context (`to right`, `to the right of it`, `to its right`), is two placements with one verb: the
+    /// landmark, and the second object placed by the direction, which names the landmark just said. Returns where
+    /// the landmark ends, as a length of `words`.
+    ///
+    /// Where the second object starts: at a determiner inside the run (`plate the pudding`); with none, and only
+    /// when the placed object has no determiner either (`white mug`, so the text drops them), after the
+    /// landmark's first noun (its first word that is no colour, material, size or position word, and the `of`
+    /// phrases after it: `plate`, `top of cabinet`), when at least two words follow it. No noun lexicon says where
+    /// a compound ends, so the landmark stays whole with a determiner before the object and none in the run (`put
+    /// the mug on the kitchen table to the right`) and with one word after its first noun (`place mug on kitchen
+    /// table to right`), and a run of one noun (`on the plate to the right`) is always one landmark, the direction
+    /// its qualifier.
+    fn gap_at(&self, prep: Prep, start: usize, words: &[String]) -> Option<usize> {
+        let placing = matches!(
+            self.kind,
+            VerbKind::Fixed(Action::Transfer) | VerbKind::Slide
+        );
+        let spatial = matches!(prep.kind, PrepKind::Rel(r) if r != Relation::Between);
+        // The direction after the landmark, with its own landmark understood (`to right`) or `it`.
+        let rest = self.words.get(start + words.len()..).unwrap_or(&[]);
+        let direction = prep_at(rest).filter(|p| {
+            matches!(p.kind, PrepKind::Rel(r) if r.is_directional())
+                && (p.elided || matches!(rest.get(p.len).copied(), Some("it" | "them")))
+        });
+        // `words` ends where the cursor does (no trailing `of`/`and` was dropped), so the direction follows it.
+        if !placing || !spatial || direction.is_none() || self.at != start + words.len() {
+            return None;
+        }
+        let modifier = |w: &str| is_coordinable_adjective(w) || is_position_word(w) || w == "and";
+        let det_at = (1..words.len()).find(|&k| {
+            self.det_before.get(start + k).copied().unwrap_or(false)
+                && !matches!(words[k - 1].as_str(), "of" | "and")
+                && !matches!(words[k].as_str(), "of" | "and")
+        });
+        // Without a determiner, a one-word tail is the head of a compound landmark (`kitchen table`, `cabinet top`:
+        // English compounds end in their head), not an object of its own.
+        let k = det_at.or_else(|| {
+            self.bare_object
+                .then(|| first_noun_end(words))
+                .flatten()
+                .filter(|&k| words.len() >= k + 2)
+        })?;
+        // Both halves name a thing: a word that is no modifier, no `of`, and (for the object) no part of a side.
+        let names = |ws: &[String]| {
+            ws.iter()
+                .any(|w| !modifier(w) && w != "of" && !crate::lexicon::is_side_noun(w))
+        };
+        (k < words.len() && names(&words[..k]) && names(&words[k..])).then_some(k)
     }
 
     fn landmark(&mut self, prep: Prep) -> Landmark {
@@ -332,6 +430,12 @@ impl<'a> Cursor<'a> {
     /// `item := pronoun pp* | [quantifier] np pp* | pp+`; returns the item and the quantifier it carried.
     pub(crate) fn item(&mut self) -> Result<(Item, Option<Quantifier>), ParseError> {
         self.skip_determiners();
+        self.gapped = false;
+        self.bare_object = self.peek().is_some_and(|w| {
+            !matches!(w, "it" | "them" | "they")
+                && prep_at(self.rest()).is_none()
+                && !self.det_before.get(self.at).copied().unwrap_or(false)
+        });
         let mut quant = None;
         let head = match self.peek() {
             None => Head::Elided,
@@ -381,5 +485,149 @@ impl<'a> Cursor<'a> {
         };
         let pps = self.prep_phrases();
         Ok((Item { head, pps }, quant))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grammar::{parse_clause, Clause};
+    use crate::{parse, Step};
+
+    fn words(s: &str) -> Vec<String> {
+        s.split(' ').map(String::from).collect()
+    }
+
+    fn clause(s: &str) -> Clause {
+        let tokens = crate::lexer::tokenize(s);
+        match parse_clause(0, &tokens, crate::MAX_STEPS) {
+            Ok(Some(c)) => c,
+            other => panic!("{s:?}: {other:?}"),
+        }
+    }
+
+    /// Each item's head and its destination phrase's landmark, as text.
+    fn items(s: &str) -> Vec<(String, String)> {
+        clause(s)
+            .items
+            .iter()
+            .map(|i| {
+                let head = match &i.head {
+                    Head::Phrase { words, .. } => words.join(" "),
+                    other => format!("{other:?}"),
+                };
+                let land = match i.pps.first().map(|p| &p.land) {
+                    Some(Landmark::Phrase(w)) => w.join(" "),
+                    Some(other) => format!("{other:?}"),
+                    None => String::new(),
+                };
+                (head, land)
+            })
+            .collect()
+    }
+
+    fn pair(head: &str, land: &str) -> (String, String) {
+        (head.to_string(), land.to_string())
+    }
+
+    #[test]
+    fn a_landmark_first_noun_ends_after_its_modifiers_and_of_phrases() {
+        assert_eq!(first_noun_end(&words("plate chocolate pudding")), Some(1));
+        assert_eq!(
+            first_noun_end(&words("white plate chocolate pudding")),
+            Some(2)
+        );
+        assert_eq!(first_noun_end(&words("left plate yellow mug")), Some(2));
+        assert_eq!(first_noun_end(&words("top of cabinet box")), Some(3));
+        assert_eq!(first_noun_end(&words("yellow and white")), None);
+    }
+
+    #[test]
+    fn a_landmark_running_into_a_gapped_object_ends_before_it() {
+        // Telegraphic text: no determiner before the object, none before the second one.
+        assert_eq!(
+            items("place white mug on plate chocolate pudding to right"),
+            [
+                pair("white mug", "plate"),
+                pair("chocolate pudding", "Elided")
+            ]
+        );
+        // A determiner inside the run marks where the second object starts, whatever the first object had.
+        assert_eq!(
+            items("put the mug on the plate the pudding to the right of it"),
+            [pair("mug", "plate"), pair("pudding", "It")]
+        );
+        assert_eq!(
+            items("put the mug on the white plate the pudding to its right"),
+            [pair("mug", "white plate"), pair("pudding", "It")]
+        );
+    }
+
+    #[test]
+    fn a_landmark_with_no_sign_of_a_second_object_stays_whole() {
+        // One noun: the direction qualifies the landmark.
+        assert_eq!(
+            items("put the mug on the plate to the right"),
+            [pair("mug", "plate")]
+        );
+        // A determiner before the object and none in the run: the run is one compound.
+        assert_eq!(
+            items("put the mug on the kitchen table chocolate pudding to the right"),
+            [pair("mug", "kitchen table chocolate pudding")]
+        );
+        // One word after the first noun is the head of a compound, not an object.
+        assert_eq!(
+            items("place mug on kitchen table to right"),
+            [pair("mug", "kitchen table")]
+        );
+        // A direction with a landmark of its own, a non-placing verb, a position word after the noun.
+        assert_eq!(
+            items("place mug on plate chocolate pudding to the right of the bowl"),
+            [pair("mug", "plate chocolate pudding")]
+        );
+        assert_eq!(
+            items("pick up white mug on plate chocolate pudding to right").len(),
+            1
+        );
+        assert_eq!(
+            items("place mug on plate left side to right"),
+            [pair("mug", "plate left side")]
+        );
+    }
+
+    #[test]
+    fn a_gapped_object_is_placed_by_the_same_verb_beside_the_landmark() {
+        let pp = |object: &str, target: &str, relation| Step::PickPlace {
+            object: object.into(),
+            target: target.into(),
+            relation,
+        };
+        assert_eq!(
+            parse("place white mug on plate chocolate pudding to right").map(|p| p.steps),
+            Ok(vec![
+                pp("white mug", "plate", Relation::On),
+                pp("chocolate pudding", "plate", Relation::RightOf)
+            ])
+        );
+        // A stated goal reads the same once it is its command.
+        assert_eq!(
+            parse("white mug goes on the plate chocolate pudding to the right of it")
+                .map(|p| p.steps),
+            Ok(vec![
+                pp("white mug", "plate", Relation::On),
+                pp("chocolate pudding", "plate", Relation::RightOf)
+            ])
+        );
+        // `both` still counts the first object: the gapped one is not coordinated with it.
+        assert_eq!(
+            parse("put both bowls on plate chocolate pudding to right").map(|p| p.steps.len()),
+            Ok(3)
+        );
+        // Whatever follows the gapped placement goes on as before.
+        assert_eq!(
+            parse("put the mug on the plate the pudding to its left and close the drawer")
+                .map(|p| p.steps.len()),
+            Ok(3)
+        );
     }
 }

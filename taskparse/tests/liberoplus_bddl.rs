@@ -33,17 +33,17 @@ const EXCEPTIONS: &[(&str, &str, &str)] = &[(
     "the goal also needs (Turnon flat_stove_1); the task's instruction never says to turn the stove on",
 )];
 
-/// Issue 20 asks for 98 % of the distinct variants, overall and in every suite. Measured on 2026-12-21 (fourth
-/// pass): 497/498, 494/494, 487/495, 440/449; 1,918/1,936 (the denominator leaves out the 46 excused variants, see
-/// the README). The target is met overall and in three suites; libero_10 is at 97.996 %. The test holds those
-/// floors, each rounded down to the per cent, and prints the gap: a rule that loses variants fails here, one that
-/// gains them raises the floor by hand.
+/// Issue 20 asks for 98 % of the distinct variants, overall and in every suite. Measured on 2026-12-21 (fifth
+/// pass): 497/498, 494/494, 487/495, 442/449; 1,920/1,936 (the denominator leaves out the 46 excused variants, see
+/// the README). The target is met overall and in every suite (libero_10 at 98.4 %; it was 440/449, 97.996 %, after
+/// the fourth pass). The test holds those floors, each rounded down to the per cent, and prints the gap: a rule
+/// that loses variants fails here, one that gains them raises the floor by hand.
 const TARGET: f64 = 0.98;
 const FLOORS: &[(&str, f64)] = &[
     ("libero_spatial", 0.99),
     ("libero_object", 1.0),
     ("libero_goal", 0.98),
-    ("libero_10", 0.97),
+    ("libero_10", 0.98),
 ];
 const FLOOR_ALL: f64 = 0.99;
 

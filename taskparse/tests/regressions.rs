@@ -423,3 +423,28 @@ fn regression_time_to_set_the_table_is_a_preamble() {
         1
     );
 }
+
+/// libero_10 `LIVING_ROOM_SCENE6_put_the_white_mug_on_the_plate_and_put_the_chocolate_pudding_to_the_right_of_the_plate_language_32`
+/// and `…_language_20`: unpunctuated gapping (`on plate chocolate pudding to right`) read the second object into
+/// the first placement's landmark, one placement of the two.
+#[test]
+fn regression_gapped_second_placement_after_a_landmark() {
+    let both = [
+        pp("white mug", "plate", Relation::On),
+        pp("chocolate pudding", "plate", Relation::RightOf),
+    ];
+    assert_eq!(
+        steps("As shown in the recipe book place white mug on plate chocolate pudding to right"),
+        both
+    );
+    let s = steps(
+        "Following dessert protocol white mug goes on the plate chocolate pudding to the right of it",
+    );
+    assert_eq!(s.len(), 2);
+    assert_eq!(s[1], both[1]);
+    // A landmark of one noun keeps its direction as a qualifier.
+    assert_eq!(
+        steps("put the white mug on the plate to the right"),
+        [pp("white mug", "plate to right", Relation::On)]
+    );
+}
