@@ -319,7 +319,7 @@ impl ScriptedExpert {
                 scene::site(env, s)?.parent.unwrap_or_default()
             }
         };
-        let (place_xy, surface) = place_point(env, &target, &object)?;
+        let (place_xy, surface) = place_point(env, &target, &object, true)?;
         let timed_out = self.phase_steps > cfg.phase_timeout;
         match self.phase {
             Phase::Plan => {

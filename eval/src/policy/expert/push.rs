@@ -135,7 +135,13 @@ impl PushTo<'_> {
     ) -> Result<Option<Vector2<f64>>, EvalError> {
         match self {
             Self::Region { site, .. } => Ok(Some(
-                place_point(env, &PlaceTarget::OnSite((*site).to_string()), object)?.0,
+                place_point(
+                    env,
+                    &PlaceTarget::OnSite((*site).to_string()),
+                    object,
+                    false,
+                )?
+                .0,
             )),
             Self::Clear { drawer } => {
                 // Aimed ARRIVED past the first spot with the room: the push stops once it has it.

@@ -54,10 +54,16 @@ pub(super) fn hand_box(env: &Env) -> HandBox {
 /// region): then the free spot of the region nearest its centre ([`free_spot`]). Into a container (`In`)
 /// it goes at the centre, on whatever is there: a basket holds two boxes stacked, and a spot off its centre
 /// brings the hand down on the basket's wall (libero_10's basket tasks, 2026-12-21).
+///
+/// `carried`: the object is carried and set down, so room is measured from its whole outline as it hangs
+/// ([`outline`]; a moka pot's handle reaches past a circle round its body); otherwise (a push) from its origin,
+/// half its footprint and a centimetre (pushing the plate to the front of the stove with the outline rule lost
+/// 4 of libero_goal task 5's 50 episodes, 2026-12-22).
 pub(super) fn place_point(
     env: &Env,
     target: &PlaceTarget,
     object: &str,
+    carried: bool,
 ) -> Result<(Vector2<f64>, f64), EvalError> {
     Ok(match target {
         PlaceTarget::OnInstance(n) => {
@@ -89,12 +95,18 @@ pub(super) fn place_point(
                 site.rot.column(0).xy().into_owned(),
                 site.rot.column(1).xy().into_owned(),
             ];
+            let (outline, need) = if carried {
+                (outline(&held), OUTLINE_MARGIN)
+            } else {
+                (vec![Vector2::zeros()], 0.5 * footprint(&held) + 0.01)
+            };
             let xy = free_spot(
                 site.pos.xy().coords,
                 axes,
                 [site.size[0], site.size[1]],
                 &shapes,
-                0.5 * footprint(&held) + 0.01,
+                &outline,
+                need,
                 |p| parent.as_ref().is_none_or(|t| t.shape.top_at(p).is_some()),
             );
             let floor = parent.as_ref().and_then(|t| t.shape.top_at(xy));
@@ -113,8 +125,41 @@ pub(super) fn room_at(shapes: &[&Shape], xy: Vector2<f64>) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// A spot of the region centred at `center` (half sizes `half` along the horizontal axes `axes`) with `need`
-/// of room from `shapes` and over the surface (`on_surface`): the centre if it has the room, else the
+/// Room left between `shapes` and an object whose outline points (offsets from its origin, horizontal) are
+/// `outline`, set down with its origin at `xy`: the least [`room_at`] over the outline's points.
+pub(super) fn room_for(shapes: &[&Shape], outline: &[Vector2<f64>], xy: Vector2<f64>) -> f64 {
+    outline
+        .iter()
+        .map(|o| room_at(shapes, xy + o))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Air kept between a set-down object's outline and its neighbours, metres (default of the place step): the
+/// held object swings by about a centimetre as it is lowered.
+pub(super) const OUTLINE_MARGIN: f64 = 0.015;
+
+/// The horizontal outline of `obj` as it stands now, as offsets from its origin: every box's corners and
+/// centre, and the midpoints of its edges (so that no box side is longer than the gaps between points that
+/// the place step's margin covers, for LIBERO's objects).
+pub(super) fn outline(obj: &scene::InstanceState) -> Vec<Vector2<f64>> {
+    let o = obj.xy();
+    let mut pts = Vec::new();
+    for b in &obj.shape.boxes {
+        let c: Vec<Point3<f64>> = b.corners().collect();
+        pts.push(b.center.xy().coords - o);
+        for (i, p) in c.iter().enumerate() {
+            pts.push(p.xy().coords - o);
+            for q in &c[i + 1..] {
+                pts.push(0.5 * (p.xy().coords + q.xy().coords) - o);
+            }
+        }
+    }
+    pts
+}
+
+/// A spot of the region centred at `center` (half sizes `half` along the horizontal axes `axes`) where an
+/// object of outline `outline` (offsets from its origin; `[0, 0]` for the origin alone) keeps `need` of room
+/// from `shapes` ([`room_for`]) and over the surface (`on_surface`): the centre if it has the room, else the
 /// grid point (quarter steps, within ¾ of the half sizes) with the room nearest the centre, else the grid
 /// point with the most room.
 pub(super) fn free_spot(
@@ -122,10 +167,11 @@ pub(super) fn free_spot(
     axes: [Vector2<f64>; 2],
     half: [f64; 2],
     shapes: &[&Shape],
+    outline: &[Vector2<f64>],
     need: f64,
     on_surface: impl Fn(Vector2<f64>) -> bool,
 ) -> Vector2<f64> {
-    if room_at(shapes, center) >= need {
+    if room_for(shapes, outline, center) >= need {
         return center;
     }
     const F: [f64; 7] = [-0.75, -0.5, -0.25, 0.0, 0.25, 0.5, 0.75];
@@ -136,7 +182,7 @@ pub(super) fn free_spot(
             if !on_surface(p) {
                 continue;
             }
-            let room = room_at(shapes, p);
+            let room = room_for(shapes, outline, p);
             let fits = room >= need;
             // Fitting spots by nearness to the centre, the others by room.
             let key = if fits { -(p - center).norm() } else { room };
@@ -247,35 +293,116 @@ mod tests {
     }
 
     const AXES: [Vector2<f64>; 2] = [Vector2::new(1.0, 0.0), Vector2::new(0.0, 1.0)];
+    /// An object's origin alone as its outline: room measured from the origin.
+    const ORIGIN: [Vector2<f64>; 1] = [Vector2::new(0.0, 0.0)];
+
+    /// libero_10 task 8 (inits 14 and 22, 2026-12-21): the second moka pot, set down where its *origin* had
+    /// half its footprint of room from the first, struck the first with its handle and knocked it off the
+    /// stove. Room is measured from the held object's whole outline: a spot where the origin has the room but
+    /// a handle reaching towards the neighbour does not is refused.
+    #[test]
+    fn regression_room_is_measured_from_the_held_objects_whole_outline() {
+        // A 6 cm pot at the centre of a 30 x 10 cm region.
+        let placed = block(0.0, 0.0, 0.03);
+        // The held pot: a 6 cm body, origin at its centre, and a 5 cm handle reaching out along +x.
+        let held = scene::InstanceState {
+            pos: Point3::new(0.5, 0.5, 0.05),
+            rot: nalgebra::UnitQuaternion::identity(),
+            shape: Shape {
+                boxes: vec![
+                    block(0.5, 0.5, 0.03).boxes[0],
+                    Obb {
+                        center: Point3::new(0.5 + 0.055, 0.5, 0.05),
+                        rot: Matrix3::identity(),
+                        half: Vector3::new(0.025, 0.005, 0.01),
+                    },
+                ],
+            },
+        };
+        let outline = outline(&held);
+        // The handle's tip is 8 cm from the origin.
+        let reach = outline.iter().map(|o| o.norm()).fold(0.0, f64::max);
+        assert!((reach - 0.0802).abs() < 1e-3, "{reach}");
+        let region = |outline: &[Vector2<f64>], need: f64| {
+            free_spot(
+                Vector2::zeros(),
+                AXES,
+                [0.15, 0.05],
+                &[&placed],
+                outline,
+                need,
+                |_| true,
+            )
+        };
+        // From the origin alone, 4.4 cm of room (half a 6 cm footprint and a margin) is first found on the -x
+        // side, where the handle reaches back over the placed pot.
+        let origin_only = region(&ORIGIN, 0.044);
+        assert!(
+            (origin_only - Vector2::new(-0.075, 0.0)).norm() < 1e-9,
+            "{origin_only}"
+        );
+        assert!(
+            room_for(&[&placed], &outline, origin_only) < 0.01,
+            "the handle would strike the pot"
+        );
+        // With the whole outline: the +x side, the handle pointing away.
+        let whole = region(&outline, 0.01);
+        assert!((whole - Vector2::new(0.075, 0.0)).norm() < 1e-9, "{whole}");
+        assert!(room_for(&[&placed], &outline, whole) >= 0.01, "{whole}");
+    }
 
     #[test]
     fn an_empty_region_is_used_at_its_centre() {
         let far = block(1.0, 1.0, 0.03);
         let c = Vector2::new(0.1, -0.2);
-        assert_eq!(free_spot(c, AXES, [0.1, 0.1], &[&far], 0.05, |_| true), c);
-        assert_eq!(free_spot(c, AXES, [0.1, 0.1], &[], 0.05, |_| true), c);
+        assert_eq!(
+            free_spot(c, AXES, [0.1, 0.1], &[&far], &ORIGIN, 0.05, |_| true),
+            c
+        );
+        assert_eq!(
+            free_spot(c, AXES, [0.1, 0.1], &[], &ORIGIN, 0.05, |_| true),
+            c
+        );
     }
 
     #[test]
     fn a_taken_centre_gives_the_nearest_free_spot() {
         // A 6 cm pot at the centre of a 20 × 10 cm region; the next one needs 4.4 cm of room.
         let pot = block(0.0, 0.0, 0.03);
-        let p = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&pot], 0.044, |_| {
-            true
-        });
+        let p = free_spot(
+            Vector2::zeros(),
+            AXES,
+            [0.1, 0.05],
+            &[&pot],
+            &ORIGIN,
+            0.044,
+            |_| true,
+        );
         assert!(room_at(&[&pot], p) >= 0.044, "{p}");
         // Along the long side, as near the centre as the quarter grid allows (0.075 m off).
         assert!((p.x.abs() - 0.075).abs() < 1e-9 && p.y.abs() < 1e-9, "{p}");
         // Only the +x half is over the surface.
-        let q = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&pot], 0.044, |p| {
-            p.x > 0.0
-        });
+        let q = free_spot(
+            Vector2::zeros(),
+            AXES,
+            [0.1, 0.05],
+            &[&pot],
+            &ORIGIN,
+            0.044,
+            |p| p.x > 0.0,
+        );
         assert!((q - Vector2::new(0.075, 0.0)).norm() < 1e-9, "{q}");
         // Nowhere fits: the spot with the most room (the −x edge, 2.5 cm from the block).
         let big = block(0.02, 0.0, 0.07);
-        let r = free_spot(Vector2::zeros(), AXES, [0.1, 0.05], &[&big], 0.044, |_| {
-            true
-        });
+        let r = free_spot(
+            Vector2::zeros(),
+            AXES,
+            [0.1, 0.05],
+            &[&big],
+            &ORIGIN,
+            0.044,
+            |_| true,
+        );
         assert!((r.x + 0.075).abs() < 1e-9, "{r}");
         assert!((room_at(&[&big], r) - 0.025).abs() < 1e-9, "{r}");
     }
