@@ -369,40 +369,27 @@ mod tests {
     fn a_taken_centre_gives_the_nearest_free_spot() {
         // A 6 cm pot at the centre of a 20 × 10 cm region; the next one needs 4.4 cm of room.
         let pot = block(0.0, 0.0, 0.03);
-        let p = free_spot(
-            Vector2::zeros(),
-            AXES,
-            [0.1, 0.05],
-            &[&pot],
-            &ORIGIN,
-            0.044,
-            |_| true,
-        );
+        let spot = |shape: &Shape, on: &dyn Fn(Vector2<f64>) -> bool| {
+            free_spot(
+                Vector2::zeros(),
+                AXES,
+                [0.1, 0.05],
+                &[shape],
+                &ORIGIN,
+                0.044,
+                on,
+            )
+        };
+        let p = spot(&pot, &|_| true);
         assert!(room_at(&[&pot], p) >= 0.044, "{p}");
         // Along the long side, as near the centre as the quarter grid allows (0.075 m off).
         assert!((p.x.abs() - 0.075).abs() < 1e-9 && p.y.abs() < 1e-9, "{p}");
         // Only the +x half is over the surface.
-        let q = free_spot(
-            Vector2::zeros(),
-            AXES,
-            [0.1, 0.05],
-            &[&pot],
-            &ORIGIN,
-            0.044,
-            |p| p.x > 0.0,
-        );
+        let q = spot(&pot, &|p| p.x > 0.0);
         assert!((q - Vector2::new(0.075, 0.0)).norm() < 1e-9, "{q}");
         // Nowhere fits: the spot with the most room (the −x edge, 2.5 cm from the block).
         let big = block(0.02, 0.0, 0.07);
-        let r = free_spot(
-            Vector2::zeros(),
-            AXES,
-            [0.1, 0.05],
-            &[&big],
-            &ORIGIN,
-            0.044,
-            |_| true,
-        );
+        let r = spot(&big, &|_| true);
         assert!((r.x + 0.075).abs() < 1e-9, "{r}");
         assert!((room_at(&[&big], r) - 0.025).abs() < 1e-9, "{r}");
     }
