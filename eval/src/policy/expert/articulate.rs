@@ -41,6 +41,11 @@ pub(super) struct FixtureHold {
 pub(super) const FRONT_OPENING: f64 = 0.05;
 /// How far in front of the handle the fingers line up before going in.
 pub(super) const STANDOFF: f64 = 0.06;
+/// How near the standoff point (and the retreat's back-off and rise points) is near enough, metres: they are
+/// points passed through, not grasps; at the 8 mm of [`ExpertConfig::pos_tol`] the hand spent ~10 actions
+/// settling at each (libero_goal task 3, the top drawer opened before the bowl goes in: 24 → 35 of 50 with
+/// these and the handle's descent tolerance, 2026-12-22, `results/expert-2026-12-22/`).
+pub(super) const PASS_TOL: (f64, f64) = (0.015, 0.02);
 /// Past-threshold margins: metres for slides, radians for hinges.
 pub(super) const MARGIN: (f64, f64) = (0.015, 0.15);
 /// Air between the closed fingers and the handle's front when a push begins.
@@ -226,7 +231,7 @@ impl ScriptedExpert {
             } else {
                 pre
             };
-            if !far && (((ee - pre).norm() < cfg.pos_tol && turned) || s.timed_out) {
+            if !far && (((ee - pre).norm() < PASS_TOL.0 && turned) || s.timed_out) {
                 self.goto(Phase::Descend);
             }
             let wp = self.integrated(ee, wp);
@@ -256,7 +261,14 @@ impl ScriptedExpert {
         };
         let cfg = &s.cfg;
         let err = (s.ee - g).norm();
-        if err < cfg.fine_tol || (s.settled && self.phase_steps > 5 && err < 0.015) || s.timed_out {
+        // A drawer's bar sits between fingers held 5 cm apart: the waypoint tolerance does; a fin needs the
+        // fine one.
+        let tol = if h.orient.is_some() {
+            cfg.pos_tol
+        } else {
+            cfg.fine_tol
+        };
+        if err < tol || (s.settled && self.phase_steps > 5 && err < 0.015) || s.timed_out {
             if h.push {
                 // Nothing to close on: the closed fingers push from here.
                 if let Some(h) = self.fixture.as_mut() {
@@ -371,7 +383,7 @@ impl ScriptedExpert {
         };
         // Near home is enough (the next approach goes on from there), but turned back fully: a pitched wrist
         // left to the next approach can swing the arm into a bad posture.
-        let tol = if stage == 2 { 0.03 } else { cfg.pos_tol };
+        let tol = if stage == 2 { 0.03 } else { PASS_TOL.1 };
         let there = (ee - to).norm() < tol || s.timed_out;
         let turned = !front || angle_between(&s.r_cur, &r_des) < cfg.yaw_tol * 2.0 || s.timed_out;
         if there && turned && front && stage < 2 {
