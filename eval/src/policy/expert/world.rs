@@ -138,9 +138,10 @@ pub(super) fn room_for(shapes: &[&Shape], outline: &[Vector2<f64>], xy: Vector2<
 /// held object swings by about a centimetre as it is lowered.
 pub(super) const OUTLINE_MARGIN: f64 = 0.015;
 
-/// The horizontal outline of `obj` as it stands now, as offsets from its origin: every box's corners and
-/// centre, and the midpoints of its edges (so that no box side is longer than the gaps between points that
-/// the place step's margin covers, for LIBERO's objects).
+/// The horizontal outline of `obj` as it stands now, as offsets from its origin: every box's centre, its
+/// corners and the midpoint of every two of its corners (edges, face and space diagonals), projected onto the
+/// horizontal plane, so that the gaps between points stay within what the place step's margin covers for
+/// LIBERO's objects.
 pub(super) fn outline(obj: &scene::InstanceState) -> Vec<Vector2<f64>> {
     let o = obj.xy();
     let mut pts = Vec::new();
@@ -296,7 +297,7 @@ mod tests {
     /// An object's origin alone as its outline: room measured from the origin.
     const ORIGIN: [Vector2<f64>; 1] = [Vector2::new(0.0, 0.0)];
 
-    /// libero_10 task 8 (inits 14 and 22, 2026-12-21): the second moka pot, set down where its *origin* had
+    /// libero_10 task 8 (inits 14 and 22, traced 2026-12-22): the second moka pot, set down where its *origin* had
     /// half its footprint of room from the first, struck the first with its handle and knocked it off the
     /// stove. Room is measured from the held object's whole outline: a spot where the origin has the room but
     /// a handle reaching towards the neighbour does not is refused.
