@@ -7,6 +7,8 @@
 # run.sh collects uses only perturbation categories that open no extra files (PROBE_CATEGORIES).
 # Usage (repo root): tools/bc_gpu/bundle.sh [suite]   (needs strace; builds into $CARGO_TARGET_DIR)
 #   REUSE_TRACE=1 keeps the traces of the last run (/tmp/bc_bundle.strace.*) when only the binary changed.
+#   STAGES=train packs only the files the demonstrations and bc-eval open (nominal scenes: 23 MB xz for
+#   libero_spatial instead of 51 MB), for STAGE=train / STAGE=resume calls; the default packs STAGE=bench's too.
 set -euo pipefail
 SUITE=${1:-libero_spatial}
 ROOT=$(pwd)
@@ -24,7 +26,10 @@ if [ "${REUSE_TRACE:-0}" != 1 ]; then
   trace_run bench /tmp/bc_bundle_probeact eval --manifest /tmp/bc_bundle_manifest.json --policy expert --oracle \
     --max-steps 1 --jobs 2 --out /tmp/bc_bundle_eval.jsonl --quiet
 fi
-cat /tmp/bc_bundle.strace.demos /tmp/bc_bundle.strace.bench | grep -o "\"$ROOT/.deps/[^\"]*\"" | tr -d '"' | sort -u \
+TRACES=/tmp/bc_bundle.strace.demos
+[ "${STAGES:-all}" = train ] || TRACES="$TRACES /tmp/bc_bundle.strace.bench"
+# shellcheck disable=SC2086
+cat $TRACES | grep -o "\"$ROOT/.deps/[^\"]*\"" | tr -d '"' | sort -u \
   | grep -v -e '/libtorch/' -e '/mujoco/lib/' -e '/nvidia/' | while read -r f; do [ -f "$f" ] && echo "${f#$ROOT/.deps/}"; done \
   > /tmp/bc_bundle.files
 rm -f .bcdev/deps.tar.gz .bcdev/probeact .bcdev/libmujoco.so.*

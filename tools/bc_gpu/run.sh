@@ -6,7 +6,12 @@
 # One process per simulator, never threads: NVIDIA's EGL display is one per process, and a renderer dropped
 # in one thread (glutin terminates the display on drop) breaks the contexts of the others (seen as
 # `OpenGL error 0x502 in mjr_makeContext` with collect-demos --jobs 15).
-# Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, EVAL_S, EVAL_INITS, BATCH, LR, TRAIN_CFG,
+#   STAGE=resume: continue the training of an earlier STAGE=train call on the same warm machine (its demonstrations
+#                and checkpoint are still in /tmp) to STEPS, then bc-eval.
+# Training runs either for TRAIN_S seconds (--time-budget-s) or, with STEPS set, for STEPS optimiser steps,
+# stopping at STOP_AT (with a checkpoint and the weights so far) when the run is split over two calls.
+# Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, STEPS, STOP_AT, EVAL_S, EVAL_INITS, EVAL_SPLIT,
+#   BATCH, LR, TRAIN_CFG,
 #   P (processes), PROBE_S, PROBE_INITS, PROBE_CATEGORIES, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, BENCH_S.
 # Run from the repo root on the device machine with carry [".bcdev", ".gl"]; see tools/bc_gpu/README.md.
 set -u
@@ -47,8 +52,39 @@ shards() {
 
 # Waits name their PIDs: a bare `wait` also waits for the `tee` of the log's process substitution (bash >= 5.1),
 # which never exits (the first device run hung there for its whole 600 s).
+# Held-out init states (bc-eval's default split): one process per task and part of EVAL_INITS (EVAL_SPLIT parts).
+bc_eval() {
+  local epids=() a b n=${EVAL_SPLIT:-1} lo hi
+  IFS=. read -r a _ b <<< "${EVAL_INITS:-0..6}"
+  for t in $(seq 0 9); do
+    for k in $(seq 0 $((n - 1))); do
+      lo=$((a + (b - a) * k / n)) hi=$((a + (b - a) * (k + 1) / n))
+      [ "$lo" -lt "$hi" ] || continue
+      timeout "${EVAL_S:-100}" "$B" bc-eval --weights "$OUT/bc.safetensors" --suite "$S" --tasks "$t" \
+        --inits "$lo..$hi" --out "/tmp/eval-$t-$k.jsonl" --quiet > "/tmp/log-eval-$t-$k" 2>&1 &
+      epids+=($!)
+    done
+  done
+  wait "${epids[@]}"
+  cat /tmp/eval-*.jsonl > "$OUT/eval.jsonl"
+  el "bc-eval: $(grep -c '"success":true' "$OUT/eval.jsonl") / $(wc -l < "$OUT/eval.jsonl") successes"
+}
+train() {
+  local len
+  if [ -n "${STEPS:-}" ]; then
+    len="--steps $STEPS ${STOP_AT:+--stop-at $STOP_AT} $*"
+  else
+    len="--time-budget-s ${TRAIN_S:-230}"
+  fi
+  # shellcheck disable=SC2086
+  "$B" train-policy --data /tmp/demos/all --out "$OUT/bc.safetensors" --checkpoint /tmp/bc.ckpt --device cuda \
+    --f16 $len --batch-size "${BATCH:-256}" --lr "${LR:-5e-4}" --log-every 250 \
+    --checkpoint-every 0 ${TRAIN_CFG:+--train-config $TRAIN_CFG}
+  el "train rc=$?"
+  [ -f "$OUT/bc.safetensors" ] || exit 1
+}
 if [ "${STAGE:-train}" = train ]; then
-  pids=() epids=()
+  pids=()
   for t in $(seq 0 9); do
     timeout "${COLLECT_S:-190}" "$B" collect-demos --suite "$S" --tasks "$t" --demos "${DEMOS:-50}" \
       --out "/tmp/demos/t$t" --quiet > "/tmp/log-collect-$t" 2>&1 &
@@ -56,24 +92,17 @@ if [ "${STAGE:-train}" = train ]; then
   done
   wait "${pids[@]}"
   el "collect: $(cat /tmp/demos/t*/episodes.jsonl | wc -l) demonstrations"
+  for t in $(seq 0 9); do echo "task $t: $(wc -l < /tmp/demos/t$t/episodes.jsonl)"; done
   "$B" merge-demos --out /tmp/demos/all /tmp/demos/t[0-9]
   el "merge rc=$? $(du -sh /tmp/demos/all | cut -f1)"
   [ -s /tmp/demos/all/episodes.jsonl ] || exit 1
-  "$B" train-policy --data /tmp/demos/all --out "$OUT/bc.safetensors" --checkpoint /tmp/bc.ckpt --device cuda \
-    --f16 --time-budget-s "${TRAIN_S:-230}" --batch-size "${BATCH:-256}" --lr "${LR:-5e-4}" --log-every 250 \
-    --checkpoint-every 0 ${TRAIN_CFG:+--train-config $TRAIN_CFG}
-  el "train rc=$?"
-  [ -f "$OUT/bc.safetensors" ] || exit 1
+  train
   cp /tmp/demos/all/episodes.jsonl "$OUT/episodes.jsonl"
-  # Held-out init states (bc-eval's default split), one process per task.
-  for t in $(seq 0 9); do
-    timeout "${EVAL_S:-100}" "$B" bc-eval --weights "$OUT/bc.safetensors" --suite "$S" --tasks "$t" \
-      --inits "${EVAL_INITS:-0..6}" --out "/tmp/eval-$t.jsonl" --quiet > "/tmp/log-eval-$t" 2>&1 &
-    epids+=($!)
-  done
-  wait "${epids[@]}"
-  cat /tmp/eval-*.jsonl > "$OUT/eval.jsonl"
-  el "bc-eval: $(grep -c '"success":true' "$OUT/eval.jsonl") / $(wc -l < "$OUT/eval.jsonl") successes"
+  [ -n "${STOP_AT:-}" ] || bc_eval
+elif [ "$STAGE" = resume ]; then
+  [ -f /tmp/bc.ckpt ] && [ -s /tmp/demos/all/episodes.jsonl ] || { el "no checkpoint or demonstrations in /tmp: the machine is not the one STAGE=train ran on"; exit 1; }
+  train --resume
+  bc_eval
 else
   W=.bcdev/bc.safetensors
   mkdir -p /tmp/pdata
