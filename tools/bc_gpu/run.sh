@@ -84,16 +84,21 @@ train() {
   [ -f "$OUT/bc.safetensors" ] || exit 1
 }
 if [ "${STAGE:-train}" = train ]; then
-  pids=()
+  # One process per task; the tasks in SPLIT (the slowest to collect: on 2026-12-14 tasks 4, 6, 8 and 9 did
+  # not reach 50 in 190 s) get two, each collecting half of the slots.
+  pids=() d=${DEMOS:-50}
   for t in $(seq 0 9); do
-    timeout "${COLLECT_S:-190}" "$B" collect-demos --suite "$S" --tasks "$t" --demos "${DEMOS:-50}" \
-      --out "/tmp/demos/t$t" --quiet > "/tmp/log-collect-$t" 2>&1 &
-    pids+=($!)
+    if [[ " ${SPLIT-4 6 8 9} " == *" $t "* ]]; then parts="0..$((d / 2)) $((d / 2))..$d"; else parts="0..$d"; fi
+    for r in $parts; do
+      timeout "${COLLECT_S:-190}" "$B" collect-demos --suite "$S" --tasks "$t" --slots "$r" \
+        --out "/tmp/demos/t$t-${r%%.*}" --quiet > "/tmp/log-collect-$t-${r%%.*}" 2>&1 &
+      pids+=($!)
+    done
   done
   wait "${pids[@]}"
   el "collect: $(cat /tmp/demos/t*/episodes.jsonl | wc -l) demonstrations"
-  for t in $(seq 0 9); do echo "task $t: $(wc -l < /tmp/demos/t$t/episodes.jsonl)"; done
-  "$B" merge-demos --out /tmp/demos/all /tmp/demos/t[0-9]
+  for t in $(seq 0 9); do echo "task $t: $(cat /tmp/demos/t$t-*/episodes.jsonl | wc -l)"; done
+  "$B" merge-demos --out /tmp/demos/all /tmp/demos/t[0-9]-*
   el "merge rc=$? $(du -sh /tmp/demos/all | cut -f1)"
   [ -s /tmp/demos/all/episodes.jsonl ] || exit 1
   train

@@ -29,9 +29,13 @@ pub struct CollectDemosArgs {
     /// Task indices: `a..b` (end excluded), `a..=b`, or a comma list.
     #[arg(long, default_value = "0..10")]
     pub tasks: Range,
-    /// Demonstrations per task.
+    /// Demonstrations per task (slots `0..demos`; see --slots).
     #[arg(long, default_value_t = 50)]
     pub demos: usize,
+    /// Demonstration slots to collect instead of `0..demos` (`a..b`, `a..=b` or a comma list), so that one
+    /// task's slots can be split between processes (e.g. `0..25` and `25..50`) and their datasets merged.
+    #[arg(long)]
+    pub slots: Option<Range>,
     /// Output folder (created; must not hold a dataset unless --resume).
     #[arg(long)]
     pub out: PathBuf,
@@ -162,6 +166,33 @@ fn one_demo(
     Ok((task, demo, args.attempts.max(1), None))
 }
 
+/// Work items: up to [`GROUP`] consecutive slots of one task (a worker keeps its environment within one),
+/// ordered slot-block-major, so a run stopped early leaves every task with about as many; slots already in
+/// `have` are left out.
+fn work_groups(
+    tasks: &[usize],
+    slots: &[usize],
+    have: &HashSet<(usize, usize)>,
+) -> Vec<Vec<(usize, usize)>> {
+    let mut groups = Vec::new();
+    for block in slots.chunks(GROUP) {
+        for &t in tasks {
+            let g: Vec<_> = block
+                .iter()
+                .map(|&d| (t, d))
+                .filter(|s| !have.contains(s))
+                .collect();
+            if !g.is_empty() {
+                groups.push(g);
+            }
+        }
+    }
+    groups
+}
+
+/// Slots per work item.
+const GROUP: usize = 5;
+
 /// Runs the collection; returns (demonstrations kept, slots given up).
 pub fn run(args: &CollectDemosArgs) -> Result<(usize, usize), EvalError> {
     let suite = Suite::from_name(&args.suite)?;
@@ -187,22 +218,11 @@ pub fn run(args: &CollectDemosArgs) -> Result<(usize, usize), EvalError> {
     }
     let have: HashSet<(usize, usize)> =
         writer.episodes().iter().map(|e| (e.task, e.demo)).collect();
-    // Work items: up to GROUP consecutive demonstrations of one task (a worker keeps its environment within
-    // one), ordered demonstration-block-major, so a run stopped early leaves every task with about as many.
-    const GROUP: usize = 5;
-    let tasks = args.tasks.values();
-    let mut groups: Vec<Vec<(usize, usize)>> = Vec::new();
-    for start in (0..args.demos).step_by(GROUP) {
-        for &t in &tasks {
-            let g: Vec<_> = (start..(start + GROUP).min(args.demos))
-                .map(|d| (t, d))
-                .filter(|s| !have.contains(s))
-                .collect();
-            if !g.is_empty() {
-                groups.push(g);
-            }
-        }
-    }
+    let slots = args
+        .slots
+        .as_ref()
+        .map_or_else(|| (0..args.demos).collect(), Range::values);
+    let groups = work_groups(&args.tasks.values(), &slots, &have);
     let total: usize = groups.iter().map(Vec::len).sum();
     let bar = super::progress(total, "demos", args.quiet);
     let queue = Arc::new(Mutex::new(groups.into_iter()));
@@ -295,4 +315,23 @@ pub fn run(args: &CollectDemosArgs) -> Result<(usize, usize), EvalError> {
         writer.episodes().len()
     );
     Ok((kept, given_up))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_groups_are_slot_blocks_across_tasks_without_the_slots_already_held() {
+        let have: HashSet<_> = [(4, 26)].into_iter().collect();
+        let slots: Vec<usize> = (25..37).collect();
+        let g = work_groups(&[4, 9], &slots, &have);
+        assert_eq!(g.len(), 6);
+        assert_eq!(g[0], vec![(4, 25), (4, 27), (4, 28), (4, 29)]);
+        assert_eq!(g[1], (25..30).map(|d| (9, d)).collect::<Vec<_>>());
+        assert_eq!(g[4], vec![(4, 35), (4, 36)]);
+        let all: usize = g.iter().map(Vec::len).sum();
+        assert_eq!(all, 2 * 12 - 1);
+        assert!(work_groups(&[1], &[3], &[(1, 3)].into_iter().collect()).is_empty());
+    }
 }
