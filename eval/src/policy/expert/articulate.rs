@@ -5,8 +5,9 @@
 use super::config::{ExpertConfig, Phase};
 use super::control::{angle_between, move_towards, turn_towards, yawed};
 use super::fixture::{
-    aim, body_boxes, body_pose, facing, goal_sign, handle_point, joint, knob_grasp, line_yaw,
-    push_point, rotate_about, tilted, Articulation, Joint, JointGoal,
+    aim, axis_reach, body_boxes, body_pose, door_push_point, facing, goal_sign, handle_point,
+    joint, knob_grasp, line_yaw, push_point, rotate_about, tilted, Articulation, Joint, JointGoal,
+    DOOR_REACH,
 };
 use super::geometry::Obb;
 use super::ScriptedExpert;
@@ -53,6 +54,12 @@ pub(super) const PUSH_GAP: f64 = 0.02;
 /// Pitch of the hand pushing a drawer shut (45°: the fingertips then lead the palm's lower edge by ~1.3 cm
 /// along the push; upright the palm leads by 2 cm).
 pub(super) const PUSH_TILT: f64 = std::f64::consts::FRAC_PI_4;
+/// Grip-site depth below a door's top when the closed fingers swing it (the palm, 3.9 cm above the site,
+/// then passes 9 mm over the door and its handle).
+pub(super) const DOOR_DEPTH: f64 = 0.03;
+/// How far ahead of the door the hand is aimed while swinging it, radians about the hinge (~5 cm at the
+/// panel's middle).
+pub(super) const DOOR_LEAD: f64 = 0.3;
 
 /// Everything one action of a fixture skill is decided from, read once at the start of the call (so every
 /// phase sees the hold, the wrist orientation and the joint as they were before this action changed them).
@@ -191,8 +198,11 @@ impl ScriptedExpert {
             .xy()
             .try_normalize(1e-6)
             .unwrap_or_else(Vector2::y);
-        let push = !s.j.hinge && s.art.goal == JointGoal::Close;
-        let (point, orient, out, yaw) = if s.j.hinge {
+        let door = s.j.hinge && axis_reach(&boxes, s.j.anchor, s.j.axis) > DOOR_REACH;
+        let push = door || (!s.j.hinge && s.art.goal == JointGoal::Close);
+        let (point, orient, out, yaw) = if door {
+            door_hold(s, &boxes, c0)?
+        } else if s.j.hinge {
             knob_hold(s, &boxes, c0)?
         } else if push {
             push_shut_hold(s, &boxes, c0)?
@@ -318,12 +328,18 @@ impl ScriptedExpert {
             self.goto(Phase::Release);
             return s.still(1.0);
         }
+        let j = &s.j;
+        if h.push && j.hinge {
+            // A door: the hand's target swings ahead of the door about the hinge. A door pushed swings on
+            // ahead of the hand (its damping is light); that is no slip, the hand follows it.
+            let to = rotate_about(g, j.anchor, j.axis, s.sign * DOOR_LEAD);
+            return s.act(to, cfg.slow, &s.orient, 1.0);
+        }
         if (s.ee - g).norm() > 0.04 {
             // The hand slipped off the handle or fin.
             self.fail_attempt();
             return s.still(-1.0);
         }
-        let j = &s.j;
         if h.push {
             // Towards the cabinet along the joint at the handle's height, 5 cm ahead of the hand.
             let ahead = -h.out * 0.05;
@@ -428,6 +444,25 @@ fn knob_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, E
     Ok((g.point, None, Vector3::zeros(), line_yaw(c0, g.across.xy())))
 }
 
+/// Where the closed fingers, upright, stand to swing a door about its vertical hinge towards the goal
+/// ([`door_push_point`]), the closing axis along the panel (the palm's 20 cm then lie along the door, over it),
+/// the direction the door is pushed in and the wrist yaw. Only towards `Close`: a shut door would first need
+/// its handle pulled.
+fn door_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, EvalError> {
+    let (j, no) = (&s.j, |why| {
+        unsupported(format!("swinging the door of {}, {why}", s.art.joint))
+    });
+    if j.axis.z.abs() < 0.9 {
+        return Err(no("whose hinge is not vertical"));
+    }
+    if s.art.goal != JointGoal::Close {
+        return Err(no("which only closing is done for"));
+    }
+    let (point, n, u) = door_push_point(boxes, j.anchor, j.axis, s.sign, PUSH_GAP, DOOR_DEPTH)
+        .ok_or_else(|| no("whose body has no collision box"))?;
+    Ok((point, None, n, line_yaw(c0, u.xy())))
+}
+
 /// A drawer's handle, the pitched hand facing it, the pull direction and the wrist yaw (the drawer must
 /// slide horizontally).
 fn handle_hold(s: &FixtureStep, boxes: &[Obb], c0: Vector2<f64>) -> Result<Hold, EvalError> {
@@ -472,5 +507,78 @@ fn unsupported(what: String) -> EvalError {
     EvalError::Unsupported {
         policy: "ScriptedExpert",
         what,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::expect_used)]
+    use super::*;
+    use crate::policy::expert::scene::{self, Skill};
+    use probeact_sim_libero::{DataPaths, EnvConfig, Suite};
+
+    fn microwave_task() -> Env {
+        let mut env = Env::new(
+            &DataPaths::from_env(),
+            Suite::Ten,
+            "KITCHEN_SCENE6_put_the_yellow_and_white_mug_in_the_microwave_and_close_it",
+            EnvConfig::default(),
+        )
+        .unwrap();
+        env.reset(0, crate::episode::episode_seed(7, env.task.index, 0))
+            .unwrap();
+        env
+    }
+
+    #[test]
+    fn the_mug_goes_in_sideways_and_the_door_is_closed_after() {
+        let env = microwave_task();
+        let skills = scene::skills_for(&env, &env.goal_atoms()).unwrap();
+        assert!(
+            matches!(&skills[..], [Skill::Insert { object, site, .. }, Skill::Articulate(a)]
+                if object == "white_yellow_mug_1"
+                    && site == "microwave_1_heating_region"
+                    && a.goal == JointGoal::Close
+                    && a.category == "microwave"),
+            "{skills:?}"
+        );
+    }
+
+    /// Seen on libero_10 task 9 (2026-12-22): the microwave's door, once pushed, swings on ahead of the hand
+    /// (its damping is 0.5 N·m·s/rad); the hand, more than 4 cm from its contact point, took that for a slip,
+    /// rose and planned again, three times in init 0 (the door shut at action 348 instead of 237). A door
+    /// push follows the door instead.
+    #[test]
+    fn regression_a_door_that_swings_ahead_of_the_hand_is_no_slip() {
+        let env = microwave_task();
+        let skills = scene::skills_for(&env, &env.goal_atoms()).unwrap();
+        let close = skills
+            .iter()
+            .position(|s| matches!(s, Skill::Articulate(_)))
+            .unwrap();
+        let mut expert = ScriptedExpert {
+            skills: Some(skills),
+            current: close,
+            ..Default::default()
+        };
+        let obs = env.observation();
+        expert.step(&env, &obs).unwrap();
+        assert_eq!(expert.phase(), Phase::Approach);
+        let hold = expert.fixture.clone().unwrap();
+        assert!(hold.push && hold.orient.is_none());
+        // Pushing, with the hand where the episode began: some 25 cm from the point it pushes from.
+        let (bpos, brot) = {
+            let j = joint(&env, "microwave_1_microjoint").unwrap();
+            body_pose(&env, j.body)
+        };
+        let g = bpos + brot * hold.local;
+        assert!((Point3::from(obs.eef_pos) - g).norm() > 0.1);
+        expert.phase = Phase::Lift;
+        let a = expert.step(&env, &obs).unwrap();
+        assert_eq!(expert.phase(), Phase::Lift, "no new attempt");
+        assert_eq!(expert.attempts, 0);
+        // The hand heads for the door, the fingers closed.
+        let to = Vector3::new(a[0], a[1], a[2]);
+        assert!(to.dot(&(g - Point3::from(obs.eef_pos))) > 0.0 && a[6] > 0.0);
     }
 }

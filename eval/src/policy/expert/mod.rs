@@ -42,6 +42,7 @@ pub mod control;
 pub mod fixture;
 pub mod geometry;
 pub mod grasp;
+pub mod insert;
 pub mod order;
 mod push;
 pub mod scene;
@@ -89,6 +90,7 @@ pub struct ScriptedExpert {
     faulted: bool,
     fixture: Option<articulate::FixtureHold>,
     push_hold: Option<push::PushHold>,
+    insert_hold: Option<insert::InsertHold>,
     trap: TrapState,
 }
 
@@ -131,6 +133,7 @@ impl ScriptedExpert {
             faulted: false,
             fixture: None,
             push_hold: None,
+            insert_hold: None,
             trap: TrapState::default(),
         }
     }
@@ -241,6 +244,7 @@ impl ScriptedExpert {
         self.grasp = None;
         self.fixture = None;
         self.push_hold = None;
+        self.insert_hold = None;
         self.goto(if self.attempts >= self.config.max_attempts {
             Phase::Done
         } else {
@@ -254,6 +258,7 @@ impl ScriptedExpert {
         self.attempts = 0;
         self.fixture = None;
         self.push_hold = None;
+        self.insert_hold = None;
         self.trap = TrapState {
             escapes: self.trap.escapes,
             ..TrapState::default()
@@ -305,6 +310,19 @@ impl ScriptedExpert {
             Skill::Push { object, site, atom } => {
                 let to = push::PushTo::Region { site: &site, atom };
                 return self.push(env, ee, r_cur, r_ref, settled, &object, &to);
+            }
+            Skill::Insert { object, site, atom } => {
+                return self.insert(
+                    env,
+                    ee,
+                    r_cur,
+                    r_ref,
+                    settled,
+                    fingers_still,
+                    &object,
+                    &site,
+                    atom,
+                );
             }
             Skill::Clear { object, drawer } => {
                 let to = push::PushTo::Clear { drawer: &drawer };

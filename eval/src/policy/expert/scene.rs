@@ -44,6 +44,16 @@ pub enum Skill {
         /// Index of the goal atom it achieves.
         atom: usize,
     },
+    /// Put `object` into region `site` sideways, through the one open side of the fixture around it (a region
+    /// with a roof over it: the microwave's heating region, [`super::insert`]).
+    Insert {
+        /// The BDDL instance put in.
+        object: String,
+        /// The region site inside the fixture.
+        site: String,
+        /// Index of the goal atom it achieves.
+        atom: usize,
+    },
     /// Slide `object` out from under where `drawer` will be once open, before it is opened (a later step
     /// picks it, and the open drawer would overhang it; [`super::clear`]).
     Clear {
@@ -63,7 +73,7 @@ fn unsupported(a: &Atom) -> EvalError {
 
 /// The fixture joints an argument of an articulation atom stands for, with the category that holds the
 /// thresholds: a region site's joints (a drawer's), or an instance's own joints less its free joint.
-fn fixture_joints(env: &Env, arg: &str) -> Option<(Vec<String>, String)> {
+pub(super) fn fixture_joints(env: &Env, arg: &str) -> Option<(Vec<String>, String)> {
     if let Some(s) = env.scene.site(arg) {
         return Some((s.joints.clone(), s.parent_category.clone()?));
     }
@@ -190,6 +200,16 @@ fn planned_skills(env: &Env, goal: &[Atom]) -> Result<Vec<Skill>, EvalError> {
             continue;
         }
         if let PlaceTarget::InSite(site) = &target {
+            // A region with a roof over it that moves with no joint is gone into from the side.
+            let fixed = env.scene.site(site).is_some_and(|s| s.joints.is_empty());
+            if fixed && super::insert::region_enclosure(env, site)?.is_some() {
+                skills.push(Skill::Insert {
+                    object: object.clone(),
+                    site: site.clone(),
+                    atom: k,
+                });
+                continue;
+            }
             // A drawer's region is inside the cabinet until the drawer is open.
             if let Some((joints, category)) = fixture_joints(env, site) {
                 if let (Some(joint), true) = (
