@@ -544,6 +544,27 @@ mod tests {
         );
     }
 
+    /// What the insert skill and the door push rely on, over all 50 init states of libero_10 task 9 (after
+    /// the reset, before the settle): the door open (LIBERO's test: q < −1.3; here −2.06 to −1.32), and the
+    /// mug's handle towards the opening's side (−y: the mug turned −90°). Inits 11 and 25, the two the
+    /// expert fails, have doors among the least open (q > −1.34).
+    #[test]
+    fn every_init_of_the_microwave_task_starts_with_the_door_open_and_the_handle_out() {
+        let mut env = microwave_task();
+        for init in 0..50 {
+            env.reset(init, crate::episode::episode_seed(7, env.task.index, init))
+                .unwrap();
+            let q = joint(&env, "microwave_1_microjoint").unwrap().q;
+            assert!((-2.07..-1.32).contains(&q), "init {init}: {q}");
+            if init == 11 || init == 25 {
+                assert!(q > -1.34, "init {init}: {q}");
+            }
+            let mug = scene::instance(&env, "white_yellow_mug_1").unwrap();
+            let handle = mug.rot * Vector3::x();
+            assert!(handle.y < -0.999, "init {init}: {handle:?}");
+        }
+    }
+
     /// Seen on libero_10 task 9 (2026-12-22): the microwave's door, once pushed, swings on ahead of the hand
     /// (its damping is 0.5 N·m·s/rad); the hand, more than 4 cm from its contact point, took that for a slip,
     /// rose and planned again, three times in init 0 (the door shut at action 348 instead of 237). A door

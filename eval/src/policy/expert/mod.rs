@@ -19,6 +19,11 @@
 //! (`push the plate to the front of the stove`) is the push skill (`push`): the closed fingers slide the
 //! object there without lifting it, from inside a dish against its far wall, else from behind.
 //!
+//! `In(a, region)` where the region lies under a roof with one open side (the microwave's heating region) is the
+//! insert skill ([`insert`]): the hand, pitched, takes the part of the object facing the opening and slides it
+//! in level behind where the closed door will be; `Close` of a hinged door swings it shut with the closed fingers
+//! (`articulate`).
+//!
 //! An object that a later step picks and that a drawer, once open, would stand over (libero_goal's bowl
 //! under the top drawer) is first pushed out of the drawer's sweep, while the drawer is still shut (`clear`,
 //! with the push skill's control).
