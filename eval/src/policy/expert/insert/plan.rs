@@ -143,8 +143,8 @@ pub struct InsertPath {
     pub room: f64,
 }
 
-/// The object, as its horizontal outline (offsets from its origin, [`crate::policy::expert::world`]'s
-/// `outline`), its height, and how the grip site sits relative to its origin and bottom.
+/// The object, as its horizontal outline (offsets from its origin, as the expert's `world::outline` gives it),
+/// its height, and how the grip site sits relative to its origin and bottom.
 #[derive(Debug, Clone, Copy)]
 pub struct Held<'a> {
     /// Horizontal outline, offsets from the origin.
