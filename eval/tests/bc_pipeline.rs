@@ -23,6 +23,7 @@ fn collect_train_evaluate() {
         suite: "libero_spatial".into(),
         tasks: "0".parse::<Range>().unwrap(),
         demos: 1,
+        slots: None,
         out: demos.clone(),
         resume: false,
         image_size: 32,
@@ -41,10 +42,20 @@ fn collect_train_evaluate() {
         ds.episodes()[0].template_init >= 25,
         "demonstrations start from the demo split"
     );
-    // Resuming with the same request adds nothing.
+    // Resuming with the same request adds nothing, nor does naming the slot held (--slots 0).
     assert_eq!(
         collect_demos::run(&CollectDemosArgs {
             resume: true,
+            ..collect.clone()
+        })
+        .unwrap(),
+        (0, 0)
+    );
+    assert_eq!(
+        collect_demos::run(&CollectDemosArgs {
+            resume: true,
+            demos: 7,
+            slots: Some("0".parse::<Range>().unwrap()),
             ..collect
         })
         .unwrap(),

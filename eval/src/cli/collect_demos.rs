@@ -21,7 +21,7 @@ use std::path::PathBuf;
 use std::sync::{mpsc, Arc, Mutex};
 
 /// Options of `collect-demos`.
-#[derive(Debug, Args)]
+#[derive(Debug, Clone, Args)]
 pub struct CollectDemosArgs {
     /// Suite: libero_spatial, libero_object, libero_goal, libero_10, libero_90.
     #[arg(long)]
