@@ -172,6 +172,10 @@ pub struct TrainConfig {
     /// Share of *episodes* held out for validation (frames of one episode never straddle the split).
     /// Default 0.1 (ours).
     pub val_fraction: f64,
+    /// Share of the episodes left after validation's that is held out as a *test* split: never trained on,
+    /// never used to choose an epoch or a channel, scored once with the weights kept (the report's `test`).
+    /// Default 0 (no test split: the runs before it had none, and 0 reproduces their splits exactly).
+    pub test_fraction: f64,
     /// Stop when validation R² has not improved for this many epochs, keeping the best weights.
     /// Default `None` (train all epochs, keep the last weights).
     pub early_stopping_patience: Option<usize>,
@@ -193,6 +197,7 @@ impl Default for TrainConfig {
             seed: 0,
             device: DeviceChoice::Cpu,
             val_fraction: 0.1,
+            test_fraction: 0.0,
             early_stopping_patience: None,
             progress_bar: false,
             log_every: 10,
@@ -229,6 +234,12 @@ impl TrainConfig {
             return Err(ProbeError::config(
                 "val_fraction",
                 format!("{} is not in [0, 1)", self.val_fraction),
+            ));
+        }
+        if !(0.0..1.0).contains(&self.test_fraction) {
+            return Err(ProbeError::config(
+                "test_fraction",
+                format!("{} is not in [0, 1)", self.test_fraction),
             ));
         }
         Ok(())
@@ -275,6 +286,12 @@ mod tests {
         assert!(c.validate().is_err());
         assert!(TrainConfig {
             val_fraction: 1.0,
+            ..TrainConfig::default()
+        }
+        .validate()
+        .is_err());
+        assert!(TrainConfig {
+            test_fraction: -0.1,
             ..TrainConfig::default()
         }
         .validate()

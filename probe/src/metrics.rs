@@ -51,6 +51,9 @@ pub struct ProbeMetrics {
     pub mean_error_cm: f64,
     /// Median Euclidean error of matched slots, centimetres.
     pub median_error_cm: f64,
+    /// 90th percentile of the same errors (nearest rank), centimetres.
+    #[serde(default)]
+    pub p90_error_cm: f64,
     /// Of slots with confidence ≥ threshold, the share matched to a real object (0 when there are none).
     pub precision: f64,
     /// Of real objects, the share whose matched slot has confidence ≥ threshold.
@@ -131,6 +134,7 @@ pub fn evaluate(
         r_squared: r2,
         mean_error_cm: errors.iter().sum::<f64>() / m as f64,
         median_error_cm: median,
+        p90_error_cm: errors[((0.9 * m as f64).ceil() as usize).clamp(1, m) - 1],
         precision: ratio(tp, tp + fp),
         recall: ratio(tp, tp + fn_),
         objects: m,
@@ -163,6 +167,10 @@ mod tests {
         let m = evaluate(&pred, &conf, &gt, &mask, &[1, 0, 1, 0], 2, 0.5).unwrap();
         assert_eq!((m.objects, m.frames), (2, 2));
         assert!((m.median_error_cm - 1.0).abs() < 1e-5 && (m.mean_error_cm - 1.0).abs() < 1e-5);
+        assert!(
+            (m.p90_error_cm - 2.0).abs() < 1e-5,
+            "nearest rank of two errors, 0 and 2 cm"
+        );
         assert!((m.precision - 2.0 / 3.0).abs() < 1e-12 && (m.recall - 1.0).abs() < 1e-12);
         assert!(evaluate(&pred, &conf, &gt, &mask, &[1, 0, 1], 2, 0.5).is_err());
     }

@@ -139,6 +139,30 @@ fn ci_sized_probe_learns_positions_independently_of_ground_truth_order() {
     );
 }
 
+/// A test split is held out by episode, scored once with the kept weights, and changes nothing else.
+#[test]
+fn a_test_split_is_whole_episodes_scored_once() {
+    tch::set_num_threads(1);
+    let scenes = SyntheticScenes::new(SyntheticConfig::default()).unwrap();
+    let frames = scenes.sample(600, 20, 5).unwrap();
+    let (mut pc, mut tc) = ci_config();
+    pc.pca.n_components = 8;
+    tc.epochs = 3;
+    tc.test_fraction = 0.25;
+    let (_, r) = train_probe(&mut MemoryFrames::new(frames.clone()).unwrap(), &pc, &tc).unwrap();
+    // 30 episodes of 20 frames: 3 validate, 7 of the other 27 test (a quarter, rounded).
+    assert_eq!(
+        (r.train_frames, r.val_frames, r.test_frames),
+        (400, 60, 140)
+    );
+    let test = r.test.expect("a test split was asked for");
+    assert_eq!(test.frames, 140);
+    assert!(test.r_squared.is_finite() && test.p90_error_cm >= test.median_error_cm);
+    tc.test_fraction = 0.0;
+    let (_, r0) = train_probe(&mut MemoryFrames::new(frames).unwrap(), &pc, &tc).unwrap();
+    assert_eq!((r0.val_frames, r0.test_frames, r0.test), (60, 0, None));
+}
+
 #[test]
 fn frames_with_more_than_k_objects_are_rejected() {
     tch::set_num_threads(1);

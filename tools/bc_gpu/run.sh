@@ -12,7 +12,7 @@
 # stopping at STOP_AT (with a checkpoint and the weights so far) when the run is split over two calls.
 # Knobs (environment): SUITE, DEMOS (per task), COLLECT_S, TRAIN_S, STEPS, STOP_AT, EVAL_S, EVAL_INITS, EVAL_SPLIT,
 #   BATCH, LR, TRAIN_CFG,
-#   P (processes), PROBE_S, PROBE_INITS, PROBE_CATEGORIES, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, BENCH_S.
+#   P (processes), PROBE_S, PROBE_INITS, PROBE_CATEGORIES, PROBE_STEPS, SWEEP_S, PROBE_EPOCHS, PROBE_PCA, PROBE_HIDDEN, PROBE_TEST, BENCH_S.
 # Run from the repo root on the device machine with carry [".bcdev", ".gl"]; see tools/bc_gpu/README.md.
 set -u
 T0=$(date +%s)
@@ -116,7 +116,8 @@ else
     --inits "${PROBE_INITS:-25..40}" --max-steps "${PROBE_STEPS:-160}" --shard "{}/$P" --out /tmp/pdata --quiet
   el "probe data: $(ls /tmp/pdata/*.pafr | wc -l) shard files, $(du -sh /tmp/pdata | cut -f1)"
   timeout "${SWEEP_S:-150}" "$B" train-probe --data /tmp/pdata --sweep --out-dir /tmp/sweep --device cuda \
-    --epochs "${PROBE_EPOCHS:-40}" --pca "${PROBE_PCA:-256}" --hidden "${PROBE_HIDDEN:-512,256}" --quiet
+    --epochs "${PROBE_EPOCHS:-40}" --pca "${PROBE_PCA:-256}" --hidden "${PROBE_HIDDEN:-512,256}" \
+    --test-fraction "${PROBE_TEST:-0.1}" --quiet
   el "sweep rc=$?"
   cp /tmp/sweep/table5.csv /tmp/sweep/table5.md "$OUT/" 2>/dev/null
   read -r BEST LAYER < <(python3 - <<'PY'

@@ -80,6 +80,10 @@ pub struct TrainProbeArgs {
     /// Share of episodes held out for R² (default 0.1).
     #[arg(long, default_value_t = 0.1)]
     pub val_fraction: f64,
+    /// Share of the remaining episodes held out as a test split, scored once with the kept weights and never
+    /// used to choose (default 0: none, as before; the chain issue's probes use 0.1).
+    #[arg(long, default_value_t = 0.0)]
+    pub test_fraction: f64,
     /// Seed of the split, weights, batches and PCA.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -254,6 +258,7 @@ fn train_channel(
         seed: args.seed,
         device,
         val_fraction: args.val_fraction,
+        test_fraction: args.test_fraction,
         progress_bar: !args.quiet,
         log_every: 0,
         ..TrainConfig::default()
@@ -275,10 +280,13 @@ fn train_channel(
         "data": args.data.display().to_string(),
         "dataset_meta": ds.header().meta,
         "channel": ch,
-        "held_out": {"split": "episodes", "val_fraction": args.val_fraction, "seed": args.seed},
+        "held_out": {"split": "episodes", "val_fraction": args.val_fraction,
+                     "test_fraction": args.test_fraction, "seed": args.seed},
         "val": val,
+        "test": report.test,
         "train_frames": report.train_frames,
         "val_frames": report.val_frames,
+        "test_frames": report.test_frames,
         "epochs": report.history.len(),
     });
     crate::output::save_atomic(out, |tmp| Ok(probe.save(tmp, meta.clone())?))?;
@@ -294,6 +302,7 @@ fn train_channel(
         "data": meta["data"],
         "held_out": meta["held_out"],
         "val": meta["val"],
+        "test": meta["test"],
     });
     let text = serde_json::to_string_pretty(&manifest).unwrap_or_default() + "\n";
     crate::output::write_atomic(&crate::checksum::manifest_path(out), text.as_bytes())?;

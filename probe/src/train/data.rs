@@ -151,6 +151,45 @@ pub(super) fn split_by_episode(episodes: &[u64], fraction: f64, seed: u64) -> Ve
         .collect()
 }
 
+/// Which split a frame is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Split {
+    Train,
+    Val,
+    Test,
+}
+
+/// Splits by episode: validation is [`split_by_episode`]'s (so a run without a test split splits exactly as
+/// before there was one), then a seeded `test_fraction` of the remaining episodes (at least one, never all
+/// when two or more remain) is the test split.
+pub(super) fn split_three(
+    episodes: &[u64],
+    val_fraction: f64,
+    test_fraction: f64,
+    seed: u64,
+) -> Vec<Split> {
+    let is_val = split_by_episode(episodes, val_fraction, seed);
+    let rest: Vec<u64> = episodes
+        .iter()
+        .zip(&is_val)
+        .filter(|(_, v)| !**v)
+        .map(|(e, _)| *e)
+        .collect();
+    let mut is_test = split_by_episode(&rest, test_fraction, seed ^ 0x7e57_05e7).into_iter();
+    is_val
+        .iter()
+        .map(|&v| {
+            if v {
+                Split::Val
+            } else if is_test.next().unwrap_or(false) {
+                Split::Test
+            } else {
+                Split::Train
+            }
+        })
+        .collect()
+}
+
 /// The features of the frames flagged `keep`, as a [`RowSource`] in blocks.
 pub(super) struct SplitRows<'a> {
     pub(super) source: &'a mut dyn FrameSource,
@@ -233,4 +272,58 @@ pub(crate) fn project_all(
     Tensor::f_cat(&parts, 0)
         .and_then(|t| t.f_to_kind(Kind::Float))
         .ctx("project")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn without_a_test_fraction_the_split_is_the_validation_split_of_before() {
+        let episodes: Vec<u64> = (0..40).flat_map(|e| [e, e, e]).collect();
+        let old = split_by_episode(&episodes, 0.1, 7);
+        let new = split_three(&episodes, 0.1, 0.0, 7);
+        assert!(old
+            .iter()
+            .zip(&new)
+            .all(|(&v, &s)| (s == Split::Val) == v && s != Split::Test));
+    }
+
+    #[test]
+    fn the_test_split_takes_its_share_of_the_episodes_validation_left() {
+        let episodes: Vec<u64> = (0..20).flat_map(|e| [e; 5]).collect();
+        let s = split_three(&episodes, 0.1, 0.25, 3);
+        let count = |want| {
+            let mut e: Vec<u64> = episodes
+                .iter()
+                .zip(&s)
+                .filter(|(_, &x)| x == want)
+                .map(|(e, _)| *e)
+                .collect();
+            e.dedup();
+            e.len()
+        };
+        // 2 of 20 episodes validate; a quarter of the other 18, rounded, test.
+        assert_eq!(
+            (count(Split::Val), count(Split::Test), count(Split::Train)),
+            (2, 5, 13)
+        );
+    }
+
+    proptest! {
+        /// Frames of one episode never straddle two splits, and no split is empty of episodes it was given
+        /// a share of while others remain.
+        #[test]
+        fn episodes_never_straddle_splits(lens in proptest::collection::vec(1usize..6, 3..30),
+                                          val in 0.05f64..0.4, test in 0.05f64..0.4, seed in 0u64..1000) {
+            let episodes: Vec<u64> = lens.iter().enumerate().flat_map(|(e, &n)| vec![e as u64; n]).collect();
+            let s = split_three(&episodes, val, test, seed);
+            let mut of = std::collections::HashMap::new();
+            for (e, x) in episodes.iter().zip(&s) {
+                prop_assert_eq!(*of.entry(*e).or_insert(*x), *x);
+            }
+            prop_assert!(s.contains(&Split::Val) && s.contains(&Split::Test) && s.contains(&Split::Train));
+        }
+    }
 }

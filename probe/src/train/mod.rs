@@ -27,7 +27,7 @@ use crate::validate::{validate, Targets};
 
 mod data;
 pub(crate) use data::{project_all, read_labels};
-use data::{split_by_episode, SplitRows};
+use data::{split_three, Split, SplitRows};
 
 /// One epoch's numbers.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -49,6 +49,13 @@ pub struct TrainReport {
     pub train_frames: usize,
     /// Frames in the validation split.
     pub val_frames: usize,
+    /// Frames in the test split ([`TrainConfig::test_fraction`]).
+    #[serde(default)]
+    pub test_frames: usize,
+    /// The test split's metrics with the weights the probe carries, when there is a test split: scored
+    /// once, after training; nothing was chosen on them.
+    #[serde(default)]
+    pub test: Option<ProbeMetrics>,
     /// Per-epoch history.
     pub history: Vec<EpochLog>,
     /// The epoch whose weights the probe carries (the last, or the best under early stopping).
@@ -74,15 +81,19 @@ pub fn train_probe(
     let t0 = Instant::now();
 
     let labels = read_labels(source, k)?;
-    let is_val = split_by_episode(&labels.episodes, train.val_fraction, train.seed);
-    let train_idx: Vec<i64> = (0..labels.len())
-        .filter(|&i| !is_val[i])
-        .map(|i| i as i64)
-        .collect();
-    let val_idx: Vec<i64> = (0..labels.len())
-        .filter(|&i| is_val[i])
-        .map(|i| i as i64)
-        .collect();
+    let split = split_three(
+        &labels.episodes,
+        train.val_fraction,
+        train.test_fraction,
+        train.seed,
+    );
+    let of = |want: Split| -> Vec<i64> {
+        (0..labels.len())
+            .filter(|&i| split[i] == want)
+            .map(|i| i as i64)
+            .collect()
+    };
+    let (train_idx, val_idx, test_idx) = (of(Split::Train), of(Split::Val), of(Split::Test));
     if train_idx.is_empty() {
         return Err(ProbeError::Empty {
             what: "training split (every episode went to validation)".into(),
@@ -93,7 +104,7 @@ pub fn train_probe(
     let pca = Pca::fit(
         &mut SplitRows {
             source,
-            keep: is_val.iter().map(|v| !v).collect(),
+            keep: split.iter().map(|&v| v == Split::Train).collect(),
         },
         &config.pca,
         device,
@@ -227,9 +238,24 @@ pub fn train_probe(
         }
         None => history.len(),
     };
+    let test = if test_idx.is_empty() {
+        None
+    } else {
+        let (xt, yt) = pick(&test_idx)?;
+        Some(validate(
+            &mlp,
+            &xt,
+            &yt,
+            &target,
+            train.beta,
+            config.confidence_threshold,
+        )?)
+    };
     let report = TrainReport {
         train_frames: n_train,
         val_frames: val_idx.len(),
+        test_frames: test_idx.len(),
+        test,
         kept_epoch,
         pca_seconds,
         train_seconds: t_train.elapsed().as_secs_f64(),

@@ -8,8 +8,9 @@ use std::fmt::Write as _;
 /// One row per channel; untrained channels keep their layer, pooling and dim, empty figures and a `note`.
 pub fn csv(rows: &[SweepRow]) -> String {
     let mut s = String::from(
-        "layer,pooling,dim,pca,r_squared,mean_error_cm,median_error_cm,precision,recall,\
-         train_frames,val_frames,val_objects,epochs,train_seconds,file,note\n",
+        "layer,pooling,dim,pca,r_squared,mean_error_cm,median_error_cm,p90_error_cm,precision,recall,\
+         train_frames,val_frames,val_objects,epochs,train_seconds,test_frames,test_r_squared,\
+         test_median_error_cm,test_p90_error_cm,file,note\n",
     );
     for row in rows {
         let l = row.layer.map_or(String::new(), |l| l.to_string());
@@ -21,13 +22,20 @@ pub fn csv(rows: &[SweepRow]) -> String {
                     .file_name()
                     .map(|f| f.to_string_lossy().into_owned())
                     .unwrap_or_default();
+                let test = r.report.test.map_or(",,".to_string(), |t| {
+                    format!(
+                        "{:.6},{:.3},{:.3}",
+                        t.r_squared, t.median_error_cm, t.p90_error_cm
+                    )
+                });
                 let _ = writeln!(
                     s,
-                    "{},{:.6},{:.3},{:.3},{:.4},{:.4},{},{},{},{},{:.2},{file},",
+                    "{},{:.6},{:.3},{:.3},{:.3},{:.4},{:.4},{},{},{},{},{:.2},{},{test},{file},",
                     r.pca,
                     r.val.r_squared,
                     r.val.mean_error_cm,
                     r.val.median_error_cm,
+                    r.val.p90_error_cm,
                     r.val.precision,
                     r.val.recall,
                     r.report.train_frames,
@@ -35,11 +43,12 @@ pub fn csv(rows: &[SweepRow]) -> String {
                     r.val.objects,
                     r.report.history.len(),
                     r.report.pca_seconds + r.report.train_seconds,
+                    r.report.test_frames,
                 );
             }
             Err(why) => {
                 // CSV-quoted: reasons contain commas.
-                let _ = writeln!(s, ",,,,,,,,,,,,\"{}\"", why.replace('"', "\"\""));
+                let _ = writeln!(s, ",,,,,,,,,,,,,,,,,\"{}\"", why.replace('"', "\"\""));
             }
         }
     }
@@ -94,6 +103,24 @@ pub fn markdown(rows: &[SweepRow]) -> String {
             r.report.history.len()
         );
     }
+    // The cell chosen on validation, scored on the test split nothing was chosen on.
+    let chosen = rows
+        .iter()
+        .filter_map(|r| r.result.as_ref().ok().map(|c| (r, c)))
+        .find(|(_, c)| c.val.r_squared == best);
+    if let Some((row, t)) = chosen.and_then(|(r, c)| c.report.test.map(|t| (r, t))) {
+        let _ = writeln!(
+            s,
+            "\nChosen on validation: layer {} {}. Its test split ({} frames of episodes used neither to \
+             train nor to choose): R² {:.3}, median error {:.2} cm, 90th percentile {:.2} cm.",
+            layer_name(row.layer),
+            row.pooling,
+            t.frames,
+            t.r_squared,
+            t.median_error_cm,
+            t.p90_error_cm
+        );
+    }
     for r in rows {
         if let Err(why) = &r.result {
             let _ = writeln!(
@@ -118,6 +145,7 @@ mod tests {
             r_squared,
             mean_error_cm: 2.0,
             median_error_cm: 1.5,
+            p90_error_cm: 3.0,
             precision: 1.0,
             recall: 0.5,
             objects: 20,
@@ -138,6 +166,9 @@ mod tests {
                     report: TrainReport {
                         train_frames: 30,
                         val_frames: 10,
+                        // Layer 1's channels also have a test split.
+                        test_frames: if layer == 1 { 10 } else { 0 },
+                        test: (layer == 1).then(|| metrics(0.7)),
                         history: Vec::new(),
                         kept_epoch: 0,
                         pca_seconds: 0.5,
@@ -165,6 +196,13 @@ mod tests {
         assert_eq!(lines[3], "| 1 | 0.500 | **0.750** |");
         assert!(md.contains("on 10 frames of held-out episodes (30 training frames"));
         assert!(md.contains("- layer 0 last: not trained: constant, so untrained"));
+        assert!(
+            md.contains("Chosen on validation: layer 1 last. Its test split (10 frames")
+                && md.contains("R² 0.700, median error 1.50 cm, 90th percentile 3.00 cm."),
+            "{md}"
+        );
+        // Without a test split there is no such line.
+        assert!(!markdown(&rows[1..3]).contains("Chosen on validation"));
     }
 
     #[test]
@@ -178,7 +216,17 @@ mod tests {
         assert_eq!(lines.len(), 3);
         let cols = lines[0].split(',').count();
         assert_eq!(lines[1].split(',').count(), cols);
-        assert!(lines[1].starts_with("0,img-mean,16,4,0.250000,2.000,1.500,"));
+        assert!(lines[1].starts_with("0,img-mean,16,4,0.250000,2.000,1.500,3.000,"));
+        assert!(
+            lines[1].ends_with(",0,,,,probe_L0.safetensors,"),
+            "{}",
+            lines[1]
+        );
+        let with_test = csv(&[row(1, Pooling::ImgMean, Some(0.5))]);
+        assert!(
+            with_test.contains(",10,0.700000,1.500,3.000,probe_L1.safetensors,"),
+            "{with_test}"
+        );
         assert!(lines[2].starts_with("0,last,16,,,"));
         assert!(lines[2].ends_with("\"constant, so untrained\""));
         assert_eq!(
