@@ -52,6 +52,7 @@ fn train_args(data: &std::path::Path) -> TrainProbeArgs {
         hidden: "16".into(),
         slots: 4,
         val_fraction: 0.5,
+        test_fraction: 0.0,
         seed: 1,
         threads: Some(1),
         quiet: true,
@@ -189,6 +190,8 @@ fn collect_then_train_then_sweep() {
     assert_eq!(probe.config().pooling, Pooling::ImgMean);
     let header = probeact_probe::file::read_probe_header(&one).unwrap();
     assert_eq!(header.meta["dataset_meta"]["split"], "probe-train");
+    // No test split was asked for: none is recorded.
+    assert!(header.meta["test"].is_null() && header.meta["test_frames"] == 0);
     // A channel the dataset lacks is named in the error.
     let err = train_probe::run(&TrainProbeArgs {
         layer: Some(5),

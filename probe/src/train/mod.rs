@@ -96,7 +96,7 @@ pub fn train_probe(
     let (train_idx, val_idx, test_idx) = (of(Split::Train), of(Split::Val), of(Split::Test));
     if train_idx.is_empty() {
         return Err(ProbeError::Empty {
-            what: "training split (every episode went to validation)".into(),
+            what: "training split (every episode went to validation or test)".into(),
         });
     }
 

@@ -19,6 +19,16 @@ pub struct Obb {
 }
 
 impl Obb {
+    /// The axis-aligned box between corners `lo` and `hi` (for tests).
+    #[cfg(test)]
+    pub(crate) fn aabb(lo: [f64; 3], hi: [f64; 3]) -> Self {
+        Self {
+            center: Point3::from(std::array::from_fn(|a| 0.5 * (lo[a] + hi[a]))),
+            rot: nalgebra::Matrix3::identity(),
+            half: Vector3::from(std::array::from_fn(|a| 0.5 * (hi[a] - lo[a]))),
+        }
+    }
+
     /// The eight corners.
     pub fn corners(&self) -> impl Iterator<Item = Point3<f64>> + '_ {
         (0..8).map(move |i| {

@@ -2,22 +2,10 @@
 use super::plan::*;
 use crate::policy::expert::geometry::{Obb, Shape};
 use crate::policy::expert::grasp::HandBox;
-use nalgebra::{Matrix3, Point3, Vector3};
+use nalgebra::{Point3, Vector3};
 
 fn aabb(lo: [f64; 3], hi: [f64; 3]) -> Obb {
-    Obb {
-        center: Point3::new(
-            0.5 * (lo[0] + hi[0]),
-            0.5 * (lo[1] + hi[1]),
-            0.5 * (lo[2] + hi[2]),
-        ),
-        rot: Matrix3::identity(),
-        half: Vector3::new(
-            0.5 * (hi[0] - lo[0]),
-            0.5 * (hi[1] - lo[1]),
-            0.5 * (hi[2] - lo[2]),
-        ),
-    }
+    Obb::aabb(lo, hi)
 }
 
 /// A mug standing on z = 0, its body a 9 cm square of walls, its handle a bar 3 cm out on the −y side
