@@ -49,15 +49,7 @@ fn the_mug_is_taken_by_its_handle_with_the_fingers_pointing_at_it() {
 fn the_mug_goes_in_behind_the_closed_door_from_straight_in_front() {
     use crate::policy::expert::fixture::enclosure::enclosure;
     use nalgebra::Vector2;
-    let fixed = vec![
-        aabb([-0.1725, -0.088, 0.0], [-0.1435, 0.111, 0.187]),
-        aabb([0.0635, -0.088, 0.0], [0.1725, 0.111, 0.187]),
-        aabb([-0.144, 0.0805, 0.0], [0.063, 0.1105, 0.187]),
-        aabb([-0.1435, -0.088, 0.168], [0.0635, 0.081, 0.187]),
-        aabb([-0.1435, -0.088, 0.0], [0.0635, 0.08, 0.024]),
-        aabb([0.0875, -0.1105, 0.0], [0.1725, -0.0865, 0.187]),
-    ];
-    let door = vec![aabb([-0.1725, -0.113, 0.0035], [0.0865, -0.089, 0.1885])];
+    let (fixed, door) = crate::policy::expert::fixture::enclosure::microwave();
     let c = Point3::new(0.0, 0.01, 0.096);
     let enc = enclosure(&fixed, &door, c, [Vector2::x(), Vector2::y()]).unwrap();
     // The mug turned so its handle faces the opening (−y), standing 40 cm in front of the microwave.
