@@ -55,6 +55,7 @@ shards() {
 # Held-out init states (bc-eval's default split): one process per task and part of EVAL_INITS (EVAL_SPLIT parts).
 bc_eval() {
   local epids=() a b n=${EVAL_SPLIT:-1} lo hi
+  [[ ${EVAL_INITS:-0..6} =~ ^[0-9]+\.\.[0-9]+$ ]] || { el "EVAL_INITS must be a..b (end excluded), not ${EVAL_INITS}"; exit 1; }
   IFS=. read -r a _ b <<< "${EVAL_INITS:-0..6}"
   for t in $(seq 0 9); do
     for k in $(seq 0 $((n - 1))); do
@@ -105,6 +106,8 @@ if [ "${STAGE:-train}" = train ]; then
   cp /tmp/demos/all/episodes.jsonl "$OUT/episodes.jsonl"
   [ -n "${STOP_AT:-}" ] || bc_eval
 elif [ "$STAGE" = resume ]; then
+  # A time budget cannot resume (train-policy refuses --time-budget-s with --resume): the total comes from STEPS.
+  [ -n "${STEPS:-}" ] || { el "STAGE=resume needs STEPS (the total the STAGE=train call was given)"; exit 1; }
   [ -f /tmp/bc.ckpt ] && [ -s /tmp/demos/all/episodes.jsonl ] || { el "no checkpoint or demonstrations in /tmp: the machine is not the one STAGE=train ran on"; exit 1; }
   train --resume
   bc_eval
